@@ -180,8 +180,8 @@ class Camera:
         ok = np.isfinite(flat).all(axis=1)
         if ok.any():
             criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-            und = cv2.undistortPointsIter(flat[ok].reshape(-1, 1, 2), self.K, self.dist,
-                                          None, None if normalised else self.K, criteria)
+            und = cv2.undistortPoints(flat[ok].reshape(-1, 1, 2), self.K, self.dist, None,
+                                      None, None if normalised else self.K, criteria)
             out[ok] = und.reshape(-1, 2)
         return out.reshape(uv.shape)
 
