@@ -170,7 +170,7 @@ class Camera:
 
         Returns normalised image coordinates ``(..., 2)`` (``normalised=True``) or ideal
         pixel coordinates ``K (x, y, 1)`` otherwise.  NaN in, NaN out.  Uses OpenCV's
-        iterative inversion of the lens model.
+        iterative inversion of the lens model (skew handled here: OpenCV ignores it).
         """
         import cv2
 
@@ -179,10 +179,17 @@ class Camera:
         out = np.full_like(flat, np.nan)
         ok = np.isfinite(flat).all(axis=1)
         if ok.any():
-            criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-            und = cv2.undistortPoints(flat[ok].reshape(-1, 1, 2), self.K, self.dist, None,
-                                      None, None if normalised else self.K, criteria)
-            out[ok] = und.reshape(-1, 2)
+            # OpenCV ignores the skew K[0, 1]; remove K ourselves, let OpenCV invert the lens.
+            K = self.K
+            yd = (flat[ok, 1] - K[1, 2]) / K[1, 1]
+            xd = (flat[ok, 0] - K[0, 2] - K[0, 1] * yd) / K[0, 0]
+            criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-14)
+            und = cv2.undistortPoints(np.stack([xd, yd], -1).reshape(-1, 1, 2), np.eye(3),
+                                      self.dist, None, None, None, criteria).reshape(-1, 2)
+            if not normalised:
+                und = np.stack([K[0, 0] * und[:, 0] + K[0, 1] * und[:, 1] + K[0, 2],
+                                K[1, 1] * und[:, 1] + K[1, 2]], axis=-1)
+            out[ok] = und
         return out.reshape(uv.shape)
 
 
