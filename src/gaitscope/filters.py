@@ -1,0 +1,1 @@
+"""Signal filters for trajectories: zero-lag Butterworth, gap filling, Kalman + RTS smoothing."""

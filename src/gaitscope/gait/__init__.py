@@ -1,0 +1,1 @@
+"""Gait events, cycles, spatiotemporal parameters, bone lengths and normative comparison."""

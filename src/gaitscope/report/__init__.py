@@ -1,0 +1,1 @@
+"""HTML report of a trial or cohort, with plots."""
