@@ -18,7 +18,7 @@ _PARSE_ERRORS = (ValueError, KeyError, IndexError, TypeError, UnicodeError, stru
                  OverflowError, RuntimeError, EOFError, AttributeError, OSError, MemoryError)
 
 _LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "km": 1e3,
-                 "in": 0.0254, "ft": 0.3048}
+                 "in": 0.0254, "inch": 0.0254, "inches": 0.0254, "ft": 0.3048}
 
 
 def length_scale(unit: str, *, source: str | os.PathLike[str], field: str) -> float:
@@ -58,8 +58,13 @@ def reading(path: str | os.PathLike[str], fmt: str) -> Iterator[None]:
         raise
     except GaitscopeError:
         raise
-    except _PARSE_ERRORS as exc:
-        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    except Exception as exc:
+        # cv2.error derives from Exception directly; match it by name so this module
+        # does not import OpenCV.
+        if not isinstance(exc, _PARSE_ERRORS) and type(exc).__name__ != "error":
+            raise
+        text = str(exc).strip()
+        detail = text.splitlines()[-1].strip() if text else type(exc).__name__
         raise InvalidInput(f"not a valid {fmt} file ({detail})", source=path) from None
 
 
