@@ -43,7 +43,7 @@ def frozen_array(
     if arr.ndim != ndim:
         raise InvalidInput(f"expected {ndim} dimensions, got shape {arr.shape}",
                            source=owner, field=field)
-    for axis, size in zip(range(ndim - len(last), ndim), last):
+    for axis, size in zip(range(ndim - len(last), ndim), last, strict=True):
         if size is not None and arr.shape[axis] != size:
             raise InvalidInput(f"expected size {size} on axis {axis}, got shape {arr.shape}",
                                source=owner, field=field)

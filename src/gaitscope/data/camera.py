@@ -22,10 +22,22 @@ def rodrigues_to_matrix(rvec: np.ndarray) -> np.ndarray:
 
 
 def matrix_to_rodrigues(R: np.ndarray) -> np.ndarray:
-    """Rodrigues vector ``(3,)`` of a rotation matrix ``(3, 3)``."""
+    """Rodrigues vector ``(3,)`` of a rotation matrix ``(3, 3)``.
+
+    Uses ``θ = atan2(‖v‖, (tr R − 1) / 2)`` with ``v`` the axial vector of the
+    antisymmetric part of ``R``, which is accurate to machine precision for small
+    angles (where OpenCV's ``Rodrigues`` loses digits); near θ = π, where ``v``
+    vanishes, it defers to OpenCV.
+    """
+    R = np.asarray(R, dtype=np.float64)
+    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = float(np.linalg.norm(v))
+    c = (np.trace(R) - 1.0) / 2.0
+    if c > -0.99:
+        return v * (np.arctan2(s, c) / s) if s > 0 else np.zeros(3)
     import cv2
 
-    rvec, _ = cv2.Rodrigues(np.asarray(R, dtype=np.float64))
+    rvec, _ = cv2.Rodrigues(R)
     return rvec.reshape(3)
 
 
@@ -114,7 +126,8 @@ class Camera:
 
     def __repr__(self) -> str:
         return (f"Camera({self.name!r}, {self.size[0]}×{self.size[1]}, "
-                f"f=({self.K[0, 0]:.1f}, {self.K[1, 1]:.1f}), centre={self.center.round(3).tolist()})")
+                f"f=({self.K[0, 0]:.1f}, {self.K[1, 1]:.1f}), "
+                f"centre={self.center.round(3).tolist()})")
 
     # -- derived -------------------------------------------------------------------
     @property

@@ -48,14 +48,16 @@ class Events:
             raise InvalidInput("event times must be finite", source=owner, field="time_s")
         side = np.array(self.side, dtype=object).reshape(-1)
         kind = np.array(self.kind, dtype=object).reshape(-1)
-        label = kind.copy() if self.label is None else np.array(self.label, dtype=object).reshape(-1)
+        label = (kind.copy() if self.label is None
+                 else np.array(self.label, dtype=object).reshape(-1))
         for field, arr in (("side", side), ("kind", kind), ("label", label)):
             if arr.shape != t.shape:
-                raise InvalidInput(f"expected {t.shape[0]} entries (one per time), got {arr.shape[0]}",
-                                   source=owner, field=field)
+                raise InvalidInput(f"expected {t.shape[0]} entries (one per time), "
+                                   f"got {arr.shape[0]}", source=owner, field=field)
         bad = [s for s in side if s not in SIDES]
         if bad:
-            raise InvalidInput(f"must be 'L', 'R' or '', got {bad[0]!r}", source=owner, field="side")
+            raise InvalidInput(f"must be 'L', 'R' or '', got {bad[0]!r}", source=owner,
+                               field="side")
         bad = [k for k in kind if k not in EVENT_KINDS]
         if bad:
             raise InvalidInput(f"must be one of {EVENT_KINDS}, got {bad[0]!r}",

@@ -60,8 +60,9 @@ class Subject:
         params = {}
         for k, v in dict(self.parameters).items():
             if k not in SUBJECT_PARAMETERS:
-                raise InvalidInput(f"unknown parameter {k!r}; known: {', '.join(SUBJECT_PARAMETERS)}",
-                                   source=owner, field="parameters")
+                raise InvalidInput(f"unknown parameter {k!r}; known: "
+                                   f"{', '.join(SUBJECT_PARAMETERS)}", source=owner,
+                                   field="parameters")
             params[k] = positive_or_nan(v, owner, f"parameters[{k}]")
         set_frozen(self, "bone_lengths_m", MappingProxyType(bones))
         set_frozen(self, "parameters", MappingProxyType(params))
