@@ -1,0 +1,20 @@
+"""Run every benchmark in bench/ in turn (``make bench``)."""
+
+from __future__ import annotations
+
+import runpy
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+if __name__ == "__main__":
+    status = 0
+    for script in ("io_speed.py", "fuzz_long.py"):
+        print(f"\n=== {script} ===", flush=True)
+        sys.argv = [script]
+        try:
+            runpy.run_path(str(HERE / script), run_name="__main__")
+        except SystemExit as exc:
+            status = status or int(exc.code or 0)
+    sys.exit(status)

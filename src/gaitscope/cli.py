@@ -1,0 +1,123 @@
+"""The ``gaitscope`` command line: a thin typer app over the library.
+
+Every error gaitscope raises on purpose becomes one line on stderr and exit code 2;
+nothing else ever prints a traceback (set ``GAITSCOPE_DEBUG=1`` to see one).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from gaitscope import __version__
+from gaitscope.errors import GaitscopeError
+
+app = typer.Typer(
+    name="gaitscope",
+    help="gaitscope — a low-cost gait laboratory: cameras, RGB-D and pressure walkways "
+         "to 3D skeletons, joint angles, gait events and reports.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+
+
+def _version(value: bool) -> None:
+    if value:
+        console.print(f"gaitscope {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Show the version and exit.")] = False,
+) -> None:
+    """gaitscope — a low-cost gait laboratory."""
+
+
+@app.command()
+def info(path: Annotated[Path, typer.Argument(help="A C3D, TRC, MOT, CSV, calibration TOML, "
+                                              "Bouguet .mat/.m, pressure export, depth PNG, "
+                                              "video, or OpenPose JSON folder.")]) -> None:
+    """Show what a file holds."""
+    from gaitscope import io
+    from gaitscope.summary import summarize
+
+    fmt = io.format_of(path)
+    obj = io.read(path)
+    table = Table(title=f"{path.name} — {fmt.name}", show_header=False, title_justify="left")
+    table.add_column("field", style="bold")
+    table.add_column("value", overflow="fold")
+    for key, value in summarize(obj):
+        table.add_row(key, value)
+    console.print(table)
+
+
+@app.command()
+def convert(
+    src: Annotated[Path, typer.Argument(help="Input file (.c3d, .trc, .csv).")],
+    dst: Annotated[Path, typer.Argument(help="Output file (.c3d, .trc, .csv, .mot).")],
+) -> None:
+    """Convert between C3D, TRC and CSV (and C3D angles to MOT)."""
+    from gaitscope.pipelines.convert import convert_file
+
+    dropped = convert_file(src, dst)
+    console.print(f"wrote {dst}")
+    for what in dropped:
+        console.print(f"[yellow]note:[/] {dst.suffix} cannot hold {what}; not written")
+
+
+@app.command()
+def demo(
+    out: Annotated[Path, typer.Option(help="Folder for the demo's outputs.")] = Path("demo_out"),
+) -> None:
+    """Simulate a walking subject, write it in every format, read it back and analyse it."""
+    from gaitscope.pipelines.demo import run_demo
+
+    with console.status("simulating and analysing the demo walk…"):
+        result = run_demo(out)
+    table = Table(title="gaitscope demo — a simulated normal walk", title_justify="left")
+    for col in ("quantity", "measured", "truth", "error"):
+        table.add_column(col, justify="left" if col == "quantity" else "right")
+    for row in result.rows:
+        table.add_row(*row)
+    console.print(table)
+    console.print("files written:")
+    for f in result.files:
+        console.print(f"  {f}")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``gaitscope`` console script.
+
+    Usage errors and ``--help`` are handled by typer (exit 2 and 0); gaitscope's own
+    errors become one line and exit 2; anything else one line and exit 1.
+    """
+    command = typer.main.get_command(app)
+    try:
+        command.main(args=argv, prog_name="gaitscope", standalone_mode=True)
+    except GaitscopeError as exc:
+        sys.stderr.write(f"gaitscope: error: {_one_line(str(exc))}\n")
+        sys.exit(2)
+    except Exception as exc:  # last resort: never a traceback for a user
+        if os.environ.get("GAITSCOPE_DEBUG"):
+            raise
+        sys.stderr.write(f"gaitscope: internal error: {type(exc).__name__}: "
+                         f"{_one_line(str(exc))} (set GAITSCOPE_DEBUG=1 for details)\n")
+        sys.exit(1)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

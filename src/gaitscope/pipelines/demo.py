@@ -1,0 +1,115 @@
+"""The demo job: a simulated walk through every trajectory format and back, analysed.
+
+It runs on the embedded default — the digital twin's walker — so it needs no data:
+simulate a subject, write the trial as C3D, TRC, CSV and MOT, read each back, check
+the round trips, and measure walking speed, cadence, stride length and segment
+lengths from the re-read markers against the simulator's ground truth.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gaitscope import io
+from gaitscope.data import Events, Motion, Trial
+from gaitscope.errors import InvalidInput
+from gaitscope.io._common import atomic_path
+
+__all__ = ["DemoResult", "run_demo"]
+
+
+@dataclass
+class DemoResult:
+    """What the demo measured: table rows (quantity, measured, truth, error) and files."""
+
+    rows: list[tuple[str, str, str, str]] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+    values: dict[str, float] = field(default_factory=dict)
+
+
+def _max_error_m(a: Motion, b: Motion) -> float:
+    if a.names != b.names or a.positions.shape != b.positions.shape:
+        raise InvalidInput("round trip changed the point set", source="demo")
+    return float(np.nanmax(np.abs(a.positions - b.positions)))
+
+
+def _stride_lengths_m(motion: Motion, events: Events, side: str) -> np.ndarray:
+    """Heel displacement along the walk between successive heel strikes of one side."""
+    hs = events.times(side=side, kind="heel_strike")
+    heel = motion[f"heel_{side.lower()}"]
+    x = np.array([heel[motion.frame_at(t), :2] for t in hs])
+    return np.linalg.norm(np.diff(x, axis=0), axis=1)
+
+
+def run_demo(out_dir: str | os.PathLike[str], *, seed_height_m: float = 1.75) -> DemoResult:
+    """Run the demo job, writing its files into ``out_dir`` (created if needed).
+
+    Returns
+    -------
+    DemoResult
+        Table rows for display, the files written, and the raw measured values.
+    """
+    from gaitscope.sim import walk
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    truth = walk(height_m=seed_height_m)
+    res = DemoResult()
+
+    paths = {ext: out / f"demo_walk.{ext}" for ext in ("c3d", "trc", "csv", "mot")}
+    io.write(paths["c3d"], truth)
+    io.write(paths["trc"], truth.motion)
+    io.write(paths["csv"], truth.motion)
+    io.write(paths["mot"], truth.angles)
+    res.files = list(paths.values())
+
+    c3d: Trial = io.read(paths["c3d"])
+    errors = {
+        "C3D": _max_error_m(truth.motion, c3d.motion),
+        "TRC": _max_error_m(truth.motion, io.read(paths["trc"])),
+        "CSV": _max_error_m(truth.motion, io.read(paths["csv"])),
+    }
+    mot = io.read(paths["mot"])
+    ang_err = float(np.nanmax(np.abs(mot.select(truth.angles.names).deg - truth.angles.deg)))
+    for fmt, err in errors.items():
+        res.rows.append((f"{fmt} round trip", f"{err * 1e3:.2g} mm", "0", "max |Δ|"))
+    res.rows.append(("MOT round trip", f"{ang_err:.2g}°", "0", "max |Δ|"))
+    ev_ok = np.array_equal(c3d.events.time_s, np.float32(truth.events.time_s).astype(float))
+    res.rows.append(("C3D events", f"{len(c3d.events)}", f"{len(truth.events)}",
+                     "exact" if ev_ok else "changed"))
+
+    m = c3d.motion  # analyse what came back from disk
+    pelvis = m["mid_hip"]
+    speed = float(np.linalg.norm(pelvis[-1, :2] - pelvis[0, :2]) / m.duration_s)
+    hs = c3d.events.select(kind="heel_strike")
+    cadence = float(60.0 / np.diff(hs.time_s).mean())
+    stride = float(np.concatenate([_stride_lengths_m(m, c3d.events, s) for s in "LR"]).mean())
+    true_stride = truth.meta["speed_m_s"] * 120.0 / truth.meta["cadence_steps_min"]
+    res.values.update(speed_m_s=speed, cadence_steps_min=cadence, stride_m=stride)
+
+    def add(name: str, value: float, true: float, unit: str, fmt: str = ".3f") -> None:
+        res.rows.append((name, f"{value:{fmt}} {unit}", f"{true:{fmt}} {unit}",
+                         f"{abs(value - true) / abs(true) * 100:.2f} %"))
+
+    add("walking speed", speed, truth.meta["speed_m_s"], "m/s")
+    add("cadence", cadence, truth.meta["cadence_steps_min"], "steps/min", ".1f")
+    add("stride length", stride, true_stride, "m")
+    for seg, (a, b) in (("thigh_r", ("hip_r", "knee_r")), ("shank_r", ("knee_r", "ankle_r"))):
+        lengths = np.linalg.norm(m[b] - m[a], axis=1)
+        add(f"{seg.split('_')[0]} length ({seg[-1].upper()})", float(np.nanmean(lengths)),
+            truth.subject.bone_lengths_m[seg], "m", ".4f")
+        res.values[f"{seg}_m"] = float(np.nanmean(lengths))
+
+    summary = out / "demo_summary.json"
+    with atomic_path(summary) as tmp:
+        tmp.write_text(json.dumps({"measured": res.values, "truth": {
+            "speed_m_s": truth.meta["speed_m_s"], "cadence_steps_min": truth.meta["cadence_steps_min"],
+            "stride_m": true_stride, **{f"{k}_m": v for k, v in truth.subject.bone_lengths_m.items()}},
+            "round_trip_max_error_m": errors, "mot_max_error_deg": ang_err}, indent=2))
+    res.files.append(summary)
+    return res

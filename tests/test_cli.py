@@ -1,0 +1,108 @@
+"""The command line: info, convert, demo, and one-line errors with exit code 2."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gaitscope import io
+from gaitscope.cli import main
+from gaitscope.sim import walk
+
+
+def run(argv, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    out = capsys.readouterr()
+    return exit_.value.code, out.out, out.err
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return walk(duration_s=1.5, rate_hz=100)
+
+
+def test_help_lists_the_commands(capsys):
+    code, out, _ = run(["--help"], capsys)
+    assert code == 0
+    for command in ("info", "convert", "demo"):
+        assert command in out
+
+
+def test_convert_c3d_to_trc_and_csv_keeps_markers(tmp_path, trial, capsys):
+    src = tmp_path / "walk.c3d"
+    io.write(src, trial)
+    for suffix in (".trc", ".csv"):
+        dst = tmp_path / f"walk{suffix}"
+        code, out, err = run(["convert", str(src), str(dst)], capsys)
+        assert code in (0, None), err
+        back = io.read(dst)
+        np.testing.assert_allclose(back.positions, trial.motion.positions, atol=1e-6)
+        assert back.names == trial.motion.names
+        assert "events" in out  # told what the format could not hold
+
+
+def test_info_shows_counts(tmp_path, trial, capsys):
+    src = tmp_path / "walk.c3d"
+    io.write(src, trial)
+    code, out, _ = run(["info", str(src)], capsys)
+    assert code in (0, None)
+    assert f"{trial.motion.n_points}:" in out and "151 @ 100 Hz" in out
+    assert f"{len(trial.events)}:" in out
+
+
+@pytest.mark.parametrize("content,suffix,needle", [
+    (b"\x00" * 100, ".c3d", "walk.c3d"),
+    (b"{not json", ".toml", "walk.toml"),
+    (b"ROWS 2\nCOLS 2\nSECONDS_PER_FRAME 0.01\nROW_SPACING 5 mm\nCOL_SPACING 5 mm\n"
+     b"UNITS KPa\nSTART_FRAME 1\nEND_FRAME 1\nFrame 1\n1,2\n3\n", ".asf", "walk.asf"),
+    (b"PathFileType\t4\n", ".trc", "walk.trc"),
+])
+def test_bad_file_gives_one_line_and_exit_2(tmp_path, capsys, content, suffix, needle):
+    bad = tmp_path / f"walk{suffix}"
+    bad.write_bytes(content)
+    code, out, err = run(["info", str(bad)], capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and lines[0].startswith("gaitscope: error:")
+    assert "Traceback" not in err + out
+
+
+def test_failed_convert_leaves_no_output(tmp_path, capsys):
+    bad = tmp_path / "broken.trc"
+    bad.write_text("PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\n")
+    dst = tmp_path / "out.c3d"
+    code, _, err = run(["convert", str(bad), str(dst)], capsys)
+    assert code == 2 and "broken.trc" in err
+    assert list(tmp_path.iterdir()) == [bad]
+
+
+def test_missing_file_and_unknown_suffix(tmp_path, capsys):
+    code, _, err = run(["info", str(tmp_path / "nope.c3d")], capsys)
+    assert code == 2 and "does not exist" in err
+    (tmp_path / "x.xyz").write_text("1")
+    code, _, err = run(["info", str(tmp_path / "x.xyz")], capsys)
+    assert code == 2 and "unknown file type" in err
+
+
+def test_demo_runs_and_measures_against_truth(tmp_path, capsys):
+    code, out, err = run(["demo", "--out", str(tmp_path / "demo")], capsys)
+    assert code in (0, None), err
+    from gaitscope.pipelines.demo import run_demo
+
+    res = run_demo(tmp_path / "again")
+    truth = walk()
+    assert res.values["speed_m_s"] == pytest.approx(truth.meta["speed_m_s"], rel=0.01)
+    assert res.values["cadence_steps_min"] == pytest.approx(110, rel=1e-3)
+    assert res.values["thigh_r_m"] == pytest.approx(0.245 * 1.75, abs=1e-6)
+    assert "walking speed" in out and (tmp_path / "demo" / "demo_walk.c3d").exists()
+
+
+def test_console_script_entry_point_has_no_traceback(tmp_path):
+    bad = tmp_path / "bad.c3d"
+    bad.write_bytes(b"garbage" * 10)
+    proc = subprocess.run([sys.executable, "-m", "gaitscope", "info", str(bad)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "bad.c3d" in proc.stderr
