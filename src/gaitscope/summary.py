@@ -33,7 +33,8 @@ def _motion(m: Motion) -> Rows:
     missing = m.missing_fraction()
     return [
         ("points", f"{m.n_points}: {_names(m.names)}"),
-        ("frames", f"{m.n_frames} @ {m.rate_hz:g} Hz ({m.duration_s:.2f} s, from t = {m.t0_s:g} s)"),
+        ("frames", f"{m.n_frames} @ {m.rate_hz:g} Hz "
+                   f"({m.duration_s:.2f} s, from t = {m.t0_s:g} s)"),
         ("frame", m.frame),
         ("missing", f"{missing.mean() * 100:.1f} % of point-frames"
                     + (f"; worst {m.names[int(missing.argmax())]} {missing.max() * 100:.0f} %"
@@ -47,7 +48,7 @@ def _angles(a: Angles) -> Rows:
 
 
 def _events(e: Events) -> Rows:
-    counts = Counter(f"{k} {s}".strip() for k, s in zip(e.kind, e.side))
+    counts = Counter(f"{k} {s}".strip() for k, s in zip(e.kind, e.side, strict=True))
     return [("events", f"{len(e)}: " + ", ".join(f"{k} ×{n}" for k, n in sorted(counts.items())))]
 
 
@@ -76,8 +77,10 @@ def _trial(t: Trial) -> Rows:
 def _rig(rig: CameraRig) -> Rows:
     rows = [("cameras", str(len(rig)))]
     for c in rig:
-        rows.append((c.name, f"{c.size[0]}×{c.size[1]} px, f = ({c.K[0, 0]:.1f}, {c.K[1, 1]:.1f}), "
-                             f"c = ({c.K[0, 2]:.1f}, {c.K[1, 2]:.1f}), k = {np.round(c.dist, 4).tolist()}, "
+        rows.append((c.name, f"{c.size[0]}×{c.size[1]} px, "
+                             f"f = ({c.K[0, 0]:.1f}, {c.K[1, 1]:.1f}), "
+                             f"c = ({c.K[0, 2]:.1f}, {c.K[1, 2]:.1f}), "
+                             f"k = {np.round(c.dist, 4).tolist()}, "
                              f"centre {np.round(c.center, 4).tolist()} m"))
     return rows
 

@@ -107,9 +107,12 @@ def run_demo(out_dir: str | os.PathLike[str], *, seed_height_m: float = 1.75) ->
 
     summary = out / "demo_summary.json"
     with atomic_path(summary) as tmp:
-        tmp.write_text(json.dumps({"measured": res.values, "truth": {
-            "speed_m_s": truth.meta["speed_m_s"], "cadence_steps_min": truth.meta["cadence_steps_min"],
-            "stride_m": true_stride, **{f"{k}_m": v for k, v in truth.subject.bone_lengths_m.items()}},
-            "round_trip_max_error_m": errors, "mot_max_error_deg": ang_err}, indent=2))
+        true_values = {"speed_m_s": truth.meta["speed_m_s"],
+                       "cadence_steps_min": truth.meta["cadence_steps_min"],
+                       "stride_m": true_stride,
+                       **{f"{k}_m": v for k, v in truth.subject.bone_lengths_m.items()}}
+        tmp.write_text(json.dumps({"measured": res.values, "truth": true_values,
+                                   "round_trip_max_error_m": errors,
+                                   "mot_max_error_deg": ang_err}, indent=2))
     res.files.append(summary)
     return res
