@@ -1,1 +1,4 @@
-"""Abnormal-gait recognition: angle-histogram features, SVM, BiLSTM and evaluation protocols (seed 001 §III)."""
+"""Abnormal-gait recognition (seed 001 §III).
+
+Angle-histogram features, SVM, BiLSTM and the evaluation protocols.
+"""

@@ -1,1 +1,1 @@
-"""2D detection: marker blobs with tracking and labelling, and pose backends behind one interface."""
+"""2D detection: marker blobs with tracking and labelling; pose backends behind one interface."""

@@ -1,1 +1,4 @@
-"""Single RGB-D camera: depth filtering, back-projection, keyframe map, masked relocalization (seed 001 §II)."""
+"""Single RGB-D camera (seed 001 §II).
+
+Depth filtering, back-projection, keyframe map and masked relocalization.
+"""

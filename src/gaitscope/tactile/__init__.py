@@ -1,1 +1,1 @@
-"""Pressure walkway analysis and vision–tactile fusion into an equal-proportion skeleton (seed 000)."""
+"""Pressure walkway analysis and vision–tactile fusion (seed 000)."""
