@@ -49,6 +49,8 @@ def _angles(a: Angles) -> Rows:
 
 def _events(e: Events) -> Rows:
     counts = Counter(f"{k} {s}".strip() for k, s in zip(e.kind, e.side, strict=True))
+    if not len(e):
+        return [("events", "none")]
     return [("events", f"{len(e)}: " + ", ".join(f"{k} ×{n}" for k, n in sorted(counts.items())))]
 
 
