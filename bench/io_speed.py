@@ -82,7 +82,8 @@ def trc_peer(path: Path) -> None:
 def main() -> int:
     print(f"gaitscope io speed (python {sys.version.split()[0]})")
     with tempfile.TemporaryDirectory() as tmp:
-        long = walk(duration_s=100.0, rate_hz=100.0)  # 10 001 frames × 23 points
+        # 10 001 frames × 23 points; a C3D EVENT group holds at most 255 events
+        long = walk(duration_s=100.0, rate_hz=100.0).replace(events=None)
         for ext in ("c3d", "trc", "csv"):
             p = Path(tmp) / f"long.{ext}"
             obj = long if ext == "c3d" else long.motion
