@@ -106,3 +106,38 @@ def test_console_script_entry_point_has_no_traceback(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "bad.c3d" in proc.stderr
+
+
+def _write_every_format(folder):
+    """One small file of each format, written by gaitscope's own writers."""
+    from gaitscope import Camera, CameraRig, Keypoints2D, Pressure
+    from gaitscope.io.depth import write_depth_png
+    from gaitscope.io.video import write_video
+    from gaitscope.skeleton import keypoint_names
+
+    K = np.array([[700.0, 0, 320], [0, 700, 240], [0, 0, 1]])
+    rig = CameraRig((Camera.from_rvec("cam_01", (640, 480), K, np.zeros(5), np.zeros(3),
+                                      np.zeros(3)),
+                     Camera.from_rvec("cam_02", (640, 480), K, np.zeros(5),
+                                      np.array([0, 0.1, 0]), np.array([-0.5, 0, 0]))))
+    io.write(folder / "calib.toml", rig)
+    io.write(folder / "stereo.mat", rig)
+    kpa = np.zeros((3, 4, 5))
+    kpa[:, 1, 2] = 200.0
+    io.write(folder / "mat.asf", Pressure(kpa, 100.0, 0.005))
+    write_depth_png(folder / "depth.png", np.full((6, 8), 1.5))
+    names = keypoint_names("body25")
+    kp = Keypoints2D(np.full((1, 4, 25, 2), 50.0), np.full((1, 4, 25), 0.9), names, 30.0, ("c1",))
+    io.write(folder / "c1", kp)
+    write_video(folder / "clip.avi", np.zeros((5, 32, 48, 3), np.uint8), 25.0)
+
+
+@pytest.mark.parametrize("name,expect", [
+    ("calib.toml", "cam_02"), ("stereo.mat", "right"), ("mat.asf", "4 rows × 5 cols"),
+    ("depth.png", "1.500 – 1.500 m"), ("c1", "4 @ 30 Hz"), ("clip.avi", "25"),
+])
+def test_info_reads_every_format(tmp_path, capsys, name, expect):
+    _write_every_format(tmp_path)
+    code, out, err = run(["info", str(tmp_path / name)], capsys)
+    assert code in (0, None), err
+    assert expect in out

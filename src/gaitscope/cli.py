@@ -44,15 +44,32 @@ def _root(
 
 
 @app.command()
-def info(path: Annotated[Path, typer.Argument(help="A C3D, TRC, MOT, CSV, calibration TOML, "
-                                              "Bouguet .mat/.m, pressure export, depth PNG, "
-                                              "video, or OpenPose JSON folder.")]) -> None:
+def info(
+    path: Annotated[Path, typer.Argument(help="A C3D, TRC, MOT, CSV, calibration TOML, "
+                                         "Bouguet .mat/.m, pressure export, depth PNG, "
+                                         "video, or OpenPose JSON folder.")],
+    rate_hz: Annotated[float | None, typer.Option(
+        help="Frame rate for files that do not store one (OpenPose JSON: 30 Hz if not "
+             "given) or to override a pressure export's.")] = None,
+    depth_scale: Annotated[float, typer.Option(
+        help="Raw depth units per metre of a depth PNG (1000: mm; 5000: TUM).")] = 1000.0,
+) -> None:
     """Show what a file holds."""
     from gaitscope import io
     from gaitscope.summary import summarize
 
     fmt = io.format_of(path)
-    obj = io.read(path)
+    options: dict[str, object] = {}
+    if fmt.module == "openpose":
+        options["rate_hz"] = 30.0 if rate_hz is None else rate_hz
+        if rate_hz is None:
+            console.print("[yellow]note:[/] OpenPose JSON stores no frame rate; "
+                          "assuming 30 Hz (--rate-hz)")
+    elif fmt.module == "pressure" and rate_hz is not None:
+        options["rate_hz"] = rate_hz
+    elif fmt.module == "depth":
+        options["scale"] = depth_scale
+    obj = io.read(path, **options)
     table = Table(title=f"{path.name} — {fmt.name}", show_header=False, title_justify="left")
     table.add_column("field", style="bold")
     table.add_column("value", overflow="fold")

@@ -112,7 +112,7 @@ def _depth(d: np.ndarray) -> Rows:
             ("valid", f"{valid.mean() * 100:.1f} % of pixels")]
     if valid.any():
         rows.append(("depth", f"{np.nanmin(d):.3f} – {np.nanmax(d):.3f} m "
-                              f"(median {np.nanmedian(d):.3f} m, assuming 1000 units/m)"))
+                              f"(median {np.nanmedian(d):.3f} m)"))
     return rows
 
 
