@@ -141,3 +141,20 @@ def test_info_reads_every_format(tmp_path, capsys, name, expect):
     code, out, err = run(["info", str(tmp_path / name)], capsys)
     assert code in (0, None), err
     assert expect in out
+
+
+def test_convert_trc_to_c3d_and_angles_to_mot(tmp_path, trial, capsys):
+    trc = tmp_path / "walk.trc"
+    io.write(trc, trial.motion)
+    code, _, err = run(["convert", str(trc), str(tmp_path / "walk.c3d")], capsys)
+    assert code in (0, None), err
+    back = io.read(tmp_path / "walk.c3d")
+    np.testing.assert_allclose(back.motion.positions, trial.motion.positions, atol=1e-6)
+    c3d = tmp_path / "full.c3d"
+    io.write(c3d, trial)
+    code, _, err = run(["convert", str(c3d), str(tmp_path / "angles.mot")], capsys)
+    assert code in (0, None), err
+    mot = io.read(tmp_path / "angles.mot")
+    np.testing.assert_allclose(mot.select(trial.angles.names).deg, trial.angles.deg, atol=1e-4)
+    code, _, err = run(["convert", str(trc), str(tmp_path / "angles.mot")], capsys)
+    assert code == 2 and "no joint angles" in err
