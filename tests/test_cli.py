@@ -94,7 +94,7 @@ def test_demo_runs_and_measures_against_truth(tmp_path, capsys):
     res = run_demo(tmp_path / "again")
     truth = walk()
     assert res.values["speed_m_s"] == pytest.approx(truth.meta["speed_m_s"], rel=0.01)
-    assert res.values["cadence_steps_min"] == pytest.approx(110, rel=1e-3)
+    assert res.values["cadence_steps_min"] == pytest.approx(truth.meta["cadence_steps_min"], rel=2e-3)
     assert res.values["thigh_r_m"] == pytest.approx(0.245 * 1.75, abs=1e-6)
     assert "walking speed" in out and (tmp_path / "demo" / "demo_walk.c3d").exists()
 

@@ -120,3 +120,23 @@ def positive_or_nan(value: object, owner: str, field: str) -> float:
 def set_frozen(obj: object, name: str, value: object) -> None:
     """Assign a normalised field inside a frozen dataclass's ``__post_init__``."""
     object.__setattr__(obj, name, value)
+
+
+class ReadOnlyDict(dict):
+    """A dict that refuses changes after construction, and still pickles.
+
+    (``types.MappingProxyType`` cannot be pickled, which would keep containers out
+    of process pools and Dask workers.)
+    """
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("this mapping is read-only")
+
+    __setitem__ = __delitem__ = __ior__ = _refuse
+    update = pop = popitem = clear = setdefault = _refuse
+
+    def __reduce__(self):
+        return (ReadOnlyDict, (dict(self),))
+
+    def __repr__(self) -> str:
+        return f"ReadOnlyDict({dict.__repr__(self)})"

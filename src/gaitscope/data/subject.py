@@ -5,9 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
-
-from gaitscope.data._validate import positive_or_nan, set_frozen
+from gaitscope.data._validate import ReadOnlyDict, positive_or_nan, set_frozen
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Subject", "SUBJECT_PARAMETERS"]
@@ -64,8 +62,8 @@ class Subject:
                                    f"{', '.join(SUBJECT_PARAMETERS)}", source=owner,
                                    field="parameters")
             params[k] = positive_or_nan(v, owner, f"parameters[{k}]")
-        set_frozen(self, "bone_lengths_m", MappingProxyType(bones))
-        set_frozen(self, "parameters", MappingProxyType(params))
+        set_frozen(self, "bone_lengths_m", ReadOnlyDict(bones))
+        set_frozen(self, "parameters", ReadOnlyDict(params))
 
     def __repr__(self) -> str:
         return f"Subject({self.id!r}, height_m={self.height_m:g}, mass_kg={self.mass_kg:g})"

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from types import MappingProxyType
 from typing import Any
 
+from gaitscope.data._validate import ReadOnlyDict
 from gaitscope.data.analog import Analog
 from gaitscope.data.angles import Angles
 from gaitscope.data.events import Events
@@ -60,7 +60,7 @@ class Trial:
         if self.label is not None and not isinstance(self.label, str):
             raise InvalidInput(f"expected a string, got {self.label!r}", source="Trial",
                                field="label")
-        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+        object.__setattr__(self, "meta", ReadOnlyDict(self.meta))
 
     def __repr__(self) -> str:
         parts = [repr(self.motion)]

@@ -32,12 +32,17 @@ import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 
 import numpy as np
 
 from gaitscope.data import Angles
-from gaitscope.data._validate import check_size, frozen_array, names_tuple, set_frozen
+from gaitscope.data._validate import (
+    ReadOnlyDict,
+    check_size,
+    frozen_array,
+    names_tuple,
+    set_frozen,
+)
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import reading
 from gaitscope.io._text import (
@@ -133,7 +138,7 @@ class MotTable:
         set_frozen(self, "values", values)
         set_frozen(self, "time_s", time_s)
         set_frozen(self, "in_degrees", None if self.in_degrees is None else bool(self.in_degrees))
-        set_frozen(self, "header", MappingProxyType(header))
+        set_frozen(self, "header", ReadOnlyDict(header))
         set_frozen(self, "title", self.title.strip())
 
     @property

@@ -1,8 +1,21 @@
-"""Digital twin: synthetic subjects walking, rendered into every sensor with ground truth.
+"""Digital twin: synthetic subjects walking six gait patterns, seen by every sensor.
 
 No stage imports this package; tests, benchmarks and the demo do.
+
+- :mod:`~gaitscope.sim.anthropometry`: subjects (segment lengths from height);
+- :mod:`~gaitscope.sim.normative`: normal joint-angle curves (Schwartz et al. 2008);
+- :mod:`~gaitscope.sim.patterns`: the six gait patterns and per-subject style;
+- :mod:`~gaitscope.sim.walking`: 3D forward kinematics with non-sliding stance feet;
+- :mod:`~gaitscope.sim.subject_walk`: one trial with its ground truth;
+- :mod:`~gaitscope.sim.body`: the body surface (capsules) for occlusion and depth;
+- sensors: ``cameras`` (stereo lab), ``detector`` (2D keypoints), ``targets``
+  (calibration boards), ``rgbd`` (RGB-D camera, room, robot), ``walkway`` (pressure);
+- :mod:`~gaitscope.sim.scenes`: each seed's laboratory and seed 001's cohort.
 """
 
-from gaitscope.sim.walker import walk
+from gaitscope.sim.anthropometry import Body, make_body, random_body
+from gaitscope.sim.patterns import PATTERNS, Style, random_style
+from gaitscope.sim.subject_walk import simulate_walk, walk
 
-__all__ = ["walk"]
+__all__ = ["Body", "PATTERNS", "Style", "make_body", "random_body", "random_style",
+           "simulate_walk", "walk"]

@@ -16,7 +16,8 @@ import numpy as np
 from gaitscope.data import Motion
 from gaitscope.errors import InvalidInput
 
-__all__ = ["Capsule", "BODY_CAPSULES", "capsules_at", "ray_capsule_hits", "occluded"]
+__all__ = ["Capsule", "BODY_CAPSULES", "capsules_at", "ray_capsule_hits", "hidden_by_body",
+           "occluded"]
 
 
 @dataclass(frozen=True)
@@ -133,36 +134,77 @@ def ray_capsule_hits(origins: np.ndarray, dirs: np.ndarray, a: np.ndarray, b: np
     return np.where(np.isnan(best), np.inf, best)
 
 
-def occluded(points: np.ndarray, viewpoint: np.ndarray, a: np.ndarray, b: np.ndarray,
-             radius: np.ndarray, *, skin_m: float = 0.02) -> np.ndarray:
-    """Whether the body hides each point from ``viewpoint``.
+def hidden_by_body(points: np.ndarray, viewpoint: np.ndarray,
+                   capsules: tuple[np.ndarray, np.ndarray, np.ndarray], *,
+                   skin_m: float = 0.02, on_axis_m: float = 1e-6) -> np.ndarray:
+    """Whether the body hides each point from ``viewpoint``, frame by frame.
 
-    A point is hidden when the ray from the viewpoint enters a capsule more than
-    ``skin_m`` before reaching the point (markers sit on the skin of their own
-    segment, so the capsule they lie on does not hide them).
+    The ray from the viewpoint enters a capsule more than ``skin_m`` before the
+    point, refined for points *inside* a capsule, which the
+    twin's landmarks often are (``knee_lat_r`` lies 5 cm from the knee centre, inside
+    the thigh's 7.5 cm end sphere; ears inside the head): such a point is taken to lie
+    on that capsule's surface, so the capsule hides it only when the point faces away
+    from the viewpoint (outward normal · direction to the viewpoint < 0), and never
+    when the point is on the capsule's axis (a joint centre: hidden by other segments
+    only).
 
     Parameters
     ----------
     points
-        ``(P, 3)`` points (markers or joints), metres; NaN points count as hidden.
+        ``(F, P, 3)`` points, metres; NaN points are not reported hidden.
     viewpoint
-        ``(3,)`` camera centre.
-    a, b, radius
-        Capsules from :func:`capsules_at` for the same frame.
+        ``(3,)`` optical centre.
+    capsules
+        From :func:`capsules_at` for the same ``F`` frames.
+    skin_m
+        Depth tolerance: entries closer than this before the point do not hide it.
+    on_axis_m
+        A point this close to a capsule's axis is one of its joint centres.
 
     Returns
     -------
     numpy.ndarray
-        ``(P,)`` booleans.
+        ``(F, P)`` booleans.
     """
-    points = np.asarray(points, float)
-    vec = points - viewpoint
-    dist = np.linalg.norm(vec, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        dirs = vec / dist[:, None]
-    ok = np.isfinite(dirs).all(axis=1)
-    hidden = ~ok
-    if ok.any():
-        t = ray_capsule_hits(np.asarray(viewpoint, float), dirs[ok], a, b, radius)
-        hidden[ok] = (t < (dist[ok, None] - skin_m)).any(axis=1)
+    a, b, r = capsules
+    eye = np.asarray(viewpoint, dtype=float)
+    pts = np.asarray(points, dtype=float)
+    hidden = np.zeros(pts.shape[:2], dtype=bool)
+    for lo in range(0, pts.shape[0], _BLOCK_FRAMES):     # bounds the (F, P, M, 3) arrays
+        blk = slice(lo, lo + _BLOCK_FRAMES)
+        hidden[blk] = _hidden_block(pts[blk], eye, a[blk], b[blk], r, skin_m, on_axis_m)
     return hidden
+
+
+_BLOCK_FRAMES = 256
+
+
+def _hidden_block(pts: np.ndarray, eye: np.ndarray, a: np.ndarray, b: np.ndarray,
+                  r: np.ndarray, skin_m: float, on_axis_m: float) -> np.ndarray:
+    ab = (b - a)[:, None]                                                   # (F, 1, M, 3)
+    ap = pts[:, :, None, :] - a[:, None]                                    # (F, P, M, 3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.clip(np.einsum("fpmk,fqmk->fpm", ap, ab) / np.einsum("fqmk,fqmk->fqm", ab, ab),
+                    0.0, 1.0)
+        normal = ap - np.where(np.isnan(s), 0.0, s)[..., None] * ab         # axis → point
+        depth = np.linalg.norm(normal, axis=-1)                             # (F, P, M)
+        vec = pts - eye
+        dist = np.linalg.norm(vec, axis=-1)
+        dirs = vec / dist[..., None]
+        facing = np.einsum("fpmk,fpk->fpm", normal, -vec) > 0
+    exempt = (depth < r) & ((depth <= on_axis_m) | facing)
+    ok = np.isfinite(dirs).all(axis=-1)
+    hidden = np.zeros(pts.shape[:2], dtype=bool)
+    for f in np.flatnonzero(ok.any(axis=1)):
+        k = ok[f]
+        t = ray_capsule_hits(eye, dirs[f, k], a[f], b[f], r)                # (N, M)
+        hidden[f, k] = ((t < dist[f, k, None] - skin_m) & ~exempt[f, k]).any(axis=1)
+    return hidden
+
+
+def occluded(points: np.ndarray, viewpoint: np.ndarray, a: np.ndarray, b: np.ndarray,
+             radius: np.ndarray, *, skin_m: float = 0.02) -> np.ndarray:
+    """:func:`hidden_by_body` for one frame: points ``(P, 3)``, capsules ``(M, 3)`` → ``(P,)``."""
+    pts = np.asarray(points, dtype=float)[None]
+    return hidden_by_body(pts, viewpoint, (np.asarray(a)[None], np.asarray(b)[None],
+                                           np.asarray(radius)), skin_m=skin_m)[0]
