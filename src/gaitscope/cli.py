@@ -93,6 +93,46 @@ def convert(
 
 
 @app.command()
+def simulate(
+    scene: Annotated[str, typer.Option(help="stereo (seed 002), rgbd (seed 001), walkway "
+                                            "(seed 000) or cohort (seed 001's 16 × 6 × 8).")]
+    = "stereo",
+    out: Annotated[Path, typer.Option(help="Folder for the scene's files.")] = Path("sim_out"),
+    seed: Annotated[int, typer.Option(help="Random seed: the same seed, the same output.")] = 0,
+    pattern: Annotated[str, typer.Option(help="Gait pattern: normal, in_toeing, out_toeing, "
+                                              "drop_foot, supination, pronation.")] = "normal",
+    subjects: Annotated[int, typer.Option(help="Cohort: number of subjects.")] = 16,
+    repeats: Annotated[int, typer.Option(help="Cohort: repeats per pattern.")] = 8,
+) -> None:
+    """Render the digital twin's subjects into a lab's sensors, with ground truth."""
+    from rich.progress import Progress
+
+    from gaitscope.sim.scenes import make_scene, write_scene
+
+    if scene == "cohort":
+        from gaitscope import io
+        from gaitscope.sim.cohort import cohort
+        from gaitscope.sim.patterns import PATTERNS
+
+        out.mkdir(parents=True, exist_ok=True)
+        total = subjects * len(PATTERNS) * repeats
+        with Progress(console=console) as progress:
+            task = progress.add_task("simulating the cohort", total=total)
+            for item in cohort(subjects, PATTERNS, repeats, seed=seed):
+                name = f"S{item.subject + 1:02d}_{item.pattern}_{item.repeat + 1:02d}.c3d"
+                io.write(out / name, item.trial)
+                progress.advance(task)
+        console.print(f"wrote {total} trials (C3D: markers, true angles, events) to {out}")
+        return
+    with console.status(f"rendering the {scene} scene…"):
+        result = make_scene(scene, seed=seed, pattern=pattern)
+        files = write_scene(result, out)
+    console.print(f"{result.name} scene: {result.trial}")
+    for f in files:
+        console.print(f"  {f}")
+
+
+@app.command()
 def demo(
     out: Annotated[Path, typer.Option(help="Folder for the demo's outputs.")] = Path("demo_out"),
 ) -> None:

@@ -12,9 +12,10 @@ of :mod:`gaitscope.sim.normative` (shifts in degrees, at severity 1):
   +10° hip and +15° knee flexion in swing (Perry J, Burnfield JM, *Gait Analysis:
   Normal and Pathological Function*, 2nd ed., 2010, ch. 9; Don R et al., *Clin
   Biomech* 22:905, 2007);
-- **supination** / **pronation**: foot inversion / eversion of 3–5° about the subtalar
-  axis throughout the cycle — as subtle as the rearfoot changes corrective insoles
-  make (2–4°: Mills K et al., *Br J Sports Med* 44:1035, 2010).
+- **supination** / **pronation**: foot inversion / eversion of 2–3° about the subtalar
+  axis throughout the cycle (a little more in stance) — as subtle as the rearfoot
+  changes corrective insoles make (2–4°: Mills K et al., *Br J Sports Med* 44:1035,
+  2010).
 
 Severity is drawn per subject (0.6–1.0), and a per-subject :class:`Style` (speed,
 cadence, step width, amplitude/phase/offset of every curve, left–right asymmetry,
@@ -96,10 +97,14 @@ def random_style(rng: np.random.Generator, pattern: str = "normal") -> Style:
     # length at double support, which real walkers keep consistent.  A pelvic tilt
     # offset is carried by the hips (the thigh keeps its inclination), as in people
     # whose pelvis sits more or less tilted.
-    sd_off = {"pelvis_tilt": 3.0, "hip_flexion": 1.2, "knee_flexion": 1.2,
-              "ankle_dorsiflexion": 1.2, "hip_rotation": 4.0, "knee_rotation": 3.0,
-              "foot_progression": 3.0, "hip_adduction": 1.5, "knee_adduction": 1.5,
-              "pelvis_obliquity": 0.8, "pelvis_rotation": 1.0, "foot_inversion": 1.0}
+    # Transverse and foot offsets follow the wide between-subject spread of normal
+    # adults: foot progression and hip rotation SD ≈ 6° (Schwartz et al. 2008 report
+    # 7° and 9.5°), standing rearfoot inversion/eversion SD ≈ 3° (Menz HB, Foot 8:1,
+    # 1998) — what makes toeing and supination/pronation hard to tell across people.
+    sd_off = {"pelvis_tilt": 3.0, "hip_flexion": 0.5, "knee_flexion": 0.5,
+              "ankle_dorsiflexion": 0.5, "hip_rotation": 6.0, "knee_rotation": 3.0,
+              "foot_progression": 6.0, "hip_adduction": 1.5, "knee_adduction": 1.5,
+              "pelvis_obliquity": 0.8, "pelvis_rotation": 1.0, "foot_inversion": 3.0}
     offsets = {c: float(rng.normal(0.0, sd_off[c])) for c in comps}
     offsets["hip_flexion"] += offsets["pelvis_tilt"]
     sagittal = ("hip_flexion", "knee_flexion", "ankle_dorsiflexion", "pelvis_tilt")
@@ -107,13 +112,13 @@ def random_style(rng: np.random.Generator, pattern: str = "normal") -> Style:
         speed_nd=float(np.clip(rng.normal(0.43, 0.04), 0.32, 0.55)),
         cadence_scale=float(np.clip(rng.normal(1.0, 0.04), 0.88, 1.12)),
         step_width_deg=float(rng.normal(0.0, 1.0)),
-        amplitude=ReadOnlyDict({c: float(np.clip(rng.normal(1.0, 0.04 if c in sagittal else 0.1),
+        amplitude=ReadOnlyDict({c: float(np.clip(rng.normal(1.0, 0.015 if c in sagittal else 0.1),
                                                      0.85, 1.2)) for c in comps}),
-        phase=ReadOnlyDict({c: float(rng.normal(0.0, 0.006 if c in sagittal else 0.015))
+        phase=ReadOnlyDict({c: float(rng.normal(0.0, 0.002 if c in sagittal else 0.015))
                             for c in comps}),
         offset_deg=ReadOnlyDict(offsets),
         asymmetry=float(rng.normal(0.0, 0.04)),
-        stride_cv=0.02, angle_cv=0.03, offset_sd_deg=0.7,
+        stride_cv=0.02, angle_cv=0.01, offset_sd_deg=0.3,
         severity=float(rng.uniform(0.6, 1.0)) if pattern != "normal" else 0.0,
         affected_side=str(rng.choice(["L", "R"])) if pattern == "drop_foot" else "both",
     )
@@ -146,7 +151,7 @@ def _pattern_shift(pattern: str, component: str, phase: np.ndarray, severity: fl
         return zero
     if pattern in ("supination", "pronation") and component == "foot_inversion":
         sign = 1.0 if pattern == "supination" else -1.0
-        return sign * (3.0 + 2.0 * s) * (0.8 + 0.2 * _window(phase, 0.0, FOOT_OFF))
+        return sign * (1.5 + 1.5 * s) * (0.8 + 0.2 * _window(phase, 0.0, FOOT_OFF))
     return zero
 
 

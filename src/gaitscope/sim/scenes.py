@@ -1,0 +1,240 @@
+"""Each seed's laboratory as one call, and a writer that puts a scene on disk.
+
+- :func:`stereo_lab` — seed 002: two (or more) webcams beside the walkway, skin
+  markers, the marked rod, the dropped object, unsynchronised cameras;
+- :func:`rgbd_robot` — seed 001: one RGB-D camera on a robot following the subject
+  across a 2 m × 3 m area (or a static camera);
+- :func:`walkway_lab` — seed 000: a pressure walkway and one camera facing it;
+- :func:`gaitscope.sim.cohort.cohort` — seed 001's 16 × 6 × 8 recognition cohort.
+
+Each returns a :class:`Scene`: the true :class:`~gaitscope.data.Trial` plus every
+sensor's rendering with its own truth.  :func:`write_scene` writes the motion as C3D
+and TRC, cameras as calibration TOML, pixel tracks as OpenPose JSON and NPZ, images
+as PNG, depth as 16-bit PNG and pressure as Tekscan-style ASCII.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitscope.data import Trial
+from gaitscope.errors import InvalidInput
+from gaitscope.sim.anthropometry import random_body
+from gaitscope.sim.patterns import PATTERNS, random_style
+from gaitscope.sim.subject_walk import simulate_walk
+
+__all__ = ["Scene", "SCENES", "stereo_lab", "rgbd_robot", "walkway_lab", "write_scene",
+           "make_scene"]
+
+
+@dataclass
+class Scene:
+    """A simulated recording: the truth and what each sensor saw.
+
+    Attributes
+    ----------
+    name
+        ``"stereo"``, ``"rgbd"`` or ``"walkway"``.
+    trial
+        The ground-truth trial (motion, angles, events, subject, label).
+    sensors
+        Renderings by sensor, e.g. ``{"rig": CameraRig, "markers": TrialView, …}``.
+    """
+
+    name: str
+    trial: Trial
+    sensors: dict[str, Any] = field(default_factory=dict)
+
+
+def _subject_trial(rng: np.random.Generator, pattern: str, *, duration_s: float,
+                   rate_hz: float, heading_rad: float = 0.0,
+                   start_xy: tuple[float, float] = (0.0, 0.0)) -> Trial:
+    if pattern not in PATTERNS:
+        raise InvalidInput(f"unknown gait pattern {pattern!r}; known: {', '.join(PATTERNS)}",
+                           source="sim.scenes", field="pattern")
+    body = random_body(rng, subject_id="S01")
+    style = random_style(rng, pattern)
+    return simulate_walk(body, pattern, style, duration_s=duration_s, rate_hz=rate_hz,
+                         heading_rad=heading_rad, start_xy=start_xy,
+                         start_phase=float(rng.uniform()), rng=rng)
+
+
+def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
+               duration_s: float = 4.0, rate_hz: float = 50.0, noise_px: float = 0.3,
+               drop_rate: float = 0.01, images: bool = False) -> Scene:
+    """Seed 002's two-webcam marker lab (§4.1, §5.1).
+
+    The subject walks along +x past the cameras (x from 0 to about 5 m); the cameras
+    start with unknown offsets (≤ 0.5 s), drop ``drop_rate`` of their frames, and see
+    the rod lying on the path and the ball dropped before the walk.
+
+    Returns
+    -------
+    Scene
+        ``sensors``: ``rig`` (CameraRig), ``markers`` (TrialView: marker pixels on each
+        camera's clock + truth), ``rod`` (RodView), ``drop`` (DropView), and with
+        ``images`` the rendered marker images of the first camera (``marker_images``).
+    """
+    from gaitscope.sim import cameras
+
+    rng = np.random.default_rng(seed)
+    trial = _subject_trial(rng, pattern, duration_s=duration_s, rate_hz=100.0,
+                           start_xy=(0.3, 0.0))
+    rig = cameras.stereo_rig(n_cameras=n_cameras, rng=rng)
+    offsets = cameras.camera_offsets(n_cameras, rng=rng)
+    markers = cameras.render_trial(trial, rig, rate_hz=rate_hz, start_offsets_s=offsets,
+                                   noise_px=noise_px, drop_rate=drop_rate, rng=rng)
+    rod = cameras.rod_views(rig, rng=rng)
+    drop = cameras.dropped_object(rig, release_s=0.5, duration_s=1.5, rate_hz=rate_hz,
+                                  start_offsets_s=offsets, rng=rng)
+    sensors: dict[str, Any] = {"rig": rig, "markers": markers, "rod": rod, "drop": drop}
+    if images:
+        frames = np.arange(0, trial.motion.n_frames, max(1, int(100 // rate_hz)))
+        sensors["marker_images"] = cameras.render_marker_images(trial.motion, rig[0], frames,
+                                                                rng=rng)
+    return Scene("stereo", trial, sensors)
+
+
+def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
+               n_frames: int | None = None, image_size: tuple[int, int] = (640, 480),
+               noise: bool = True) -> Scene:
+    """Seed 001's robot-mounted RGB-D camera following a subject across the area.
+
+    The subject walks the diagonal of the 2 m × 3 m area (§IV.A) at 30 fps; the camera
+    follows on the robot (``moving``) or stands still.
+
+    Returns
+    -------
+    Scene
+        ``sensors``: ``poses`` (per-frame world→camera poses) and ``rgbd`` (colour
+        frames, depth in metres with sensor noise and holes, and truth).
+    """
+    from gaitscope.sim import rgbd
+    from gaitscope.sim.cohort import AREA_M
+
+    rng = np.random.default_rng(seed)
+    heading = float(np.arctan2(AREA_M[1], AREA_M[0]))
+    trial = _subject_trial(rng, pattern, duration_s=3.5, rate_hz=30.0, heading_rad=heading,
+                           start_xy=(-0.5 * np.cos(heading), -0.5 * np.sin(heading)))
+    motion = trial.motion if n_frames is None else trial.motion.slice_frames(0, n_frames)
+    camera = rgbd.RGBDCamera(size=image_size)
+    poses = (rgbd.robot_camera(motion, camera=camera, rng=rng) if moving
+             else rgbd.static_camera(motion, camera=camera))
+    seq = rgbd.render_sequence(motion, poses, camera=camera, rng=rng, noise=noise)
+    return Scene("rgbd", trial, {"camera": camera, "poses": poses, "rgbd": seq})
+
+
+def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0) -> Scene:
+    """Seed 000's plantar-pressure walkway and the monocular camera facing it.
+
+    Returns
+    -------
+    Scene
+        ``sensors``: ``walkway`` (geometry), ``pressure`` (Pressure at 50 Hz) and its
+        truth, ``camera`` placed so the frame's image satisfies seed 000 eq. (2), and
+        ``corners`` (the frame corners a', b', c', d' in the image).
+    """
+    from gaitscope.sim import walkway as ww
+
+    rng = np.random.default_rng(seed)
+    trial = _subject_trial(rng, pattern, duration_s=3.0, rate_hz=100.0, start_xy=(0.2, 0.0))
+    walkway = ww.Walkway()
+    pressure, truth = ww.render_pressure(trial, walkway, rate_hz=rate_hz,
+                                         body_mass_kg=trial.subject.mass_kg, rng=rng)
+    camera = ww.walkway_camera(walkway, distance_m=3.0, rng=rng)
+    corners = ww.frame_corner_pixels(camera, walkway)
+    return Scene("walkway", trial, {"walkway": walkway, "pressure": pressure,
+                                    "pressure_truth": truth, "camera": camera,
+                                    "corners": corners})
+
+
+SCENES = {"stereo": stereo_lab, "rgbd": rgbd_robot, "walkway": walkway_lab}
+
+
+def make_scene(name: str, **options: Any) -> Scene:
+    """The scene called ``name`` (``stereo``, ``rgbd``, ``walkway``)."""
+    if name not in SCENES:
+        raise InvalidInput(f"unknown scene {name!r}; known: {', '.join(SCENES)}, cohort",
+                           source="sim.scenes", field="scene")
+    return SCENES[name](**options)
+
+
+def _npz(path: Path, **arrays: np.ndarray) -> None:
+    from gaitscope.io._common import atomic_path
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, **arrays)
+
+
+def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write a scene's truth and renderings into ``out_dir``; returns the files written."""
+    import cv2
+
+    from gaitscope import io
+    from gaitscope.data import CameraRig
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
+
+    def put(name: str, obj: Any) -> None:
+        io.write(out / name, obj)
+        files.append(out / name)
+
+    put("truth.c3d", scene.trial)
+    put("truth.trc", scene.trial.motion)
+    put("truth_angles.mot", scene.trial.angles)
+    s = scene.sensors
+    if "rig" in s:
+        put("calibration.toml", s["rig"])
+    if "markers" in s:
+        view = s["markers"]
+        _npz(out / "markers.npz", xy=view.keypoints.xy, truth_xy=view.truth_xy,
+             times_s=view.times_s, offsets_s=view.offsets_s,
+             names=np.array(view.keypoints.names))
+        files.append(out / "markers.npz")
+    if "drop" in s:
+        d = s["drop"]
+        _npz(out / "drop.npz", xy=d.keypoints.xy, truth_xy=d.truth_xy, offsets_s=d.offsets_s,
+             release_s=np.array(d.release_s))
+        files.append(out / "drop.npz")
+    if "rod" in s:
+        r = s["rod"]
+        _npz(out / "rod.npz", points_m=r.points_m, xy=r.xy, truth_xy=r.truth_xy)
+        files.append(out / "rod.npz")
+    if "marker_images" in s:
+        images, truth = s["marker_images"]
+        folder = out / "marker_images"
+        from gaitscope.io.video import write_image_sequence
+
+        write_image_sequence(folder, images)
+        _npz(out / "marker_images_truth.npz", truth_xy=truth)
+        files += [folder, out / "marker_images_truth.npz"]
+    if "rgbd" in s:
+        seq = s["rgbd"]
+        from gaitscope.io.depth import write_depth_png
+
+        (out / "rgb").mkdir(exist_ok=True)
+        (out / "depth").mkdir(exist_ok=True)
+        for k in range(len(seq.color)):
+            cv2.imwrite(str(out / "rgb" / f"{k:06d}.png"), seq.color[k])
+            write_depth_png(out / "depth" / f"{k:06d}.png", seq.depth_m[k])
+        _npz(out / "rgbd_truth.npz", **seq.truth_arrays())
+        files += [out / "rgb", out / "depth", out / "rgbd_truth.npz"]
+    if "pressure" in s:
+        put("pressure.asf", s["pressure"])
+    if "camera" in s and "rgbd" not in s:
+        put("camera.toml", CameraRig((s["camera"],)))
+    if "corners" in s:
+        (out / "frame_corners.json").write_text(json.dumps(
+            {k: np.asarray(v).tolist() for k, v in dict(s["corners"]).items()}, indent=1))
+        files.append(out / "frame_corners.json")
+    return files
+
