@@ -123,9 +123,13 @@ def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
     trial = _subject_trial(rng, pattern, duration_s=3.5, rate_hz=30.0, heading_rad=heading,
                            start_xy=(-0.5 * np.cos(heading), -0.5 * np.sin(heading)))
     motion = trial.motion if n_frames is None else trial.motion.slice_frames(0, n_frames)
-    camera = rgbd.RGBDCamera(size=image_size)
-    poses = (rgbd.robot_camera(motion, camera=camera, rng=rng) if moving
-             else rgbd.static_camera(motion, camera=camera))
+    centre = (AREA_M[0] / 2, AREA_M[1] / 2)
+    camera = rgbd.RGBDCamera(size=image_size, room=rgbd.make_room(center_m=centre, seed=seed))
+    if moving:
+        poses = rgbd.robot_camera(motion, room=camera.room, rng=rng)
+    else:
+        poses = rgbd.static_camera(motion, position_m=(centre[0] + 2.3, centre[1] - 1.8, 1.0),
+                                   target_m=(centre[0], centre[1], 0.8))
     seq = rgbd.render_sequence(motion, poses, camera=camera, rng=rng, noise=noise)
     return Scene("rgbd", trial, {"camera": camera, "poses": poses, "rgbd": seq})
 
@@ -226,7 +230,10 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
         for k in range(len(seq.color)):
             cv2.imwrite(str(out / "rgb" / f"{k:06d}.png"), seq.color[k])
             write_depth_png(out / "depth" / f"{k:06d}.png", seq.depth_m[k])
-        _npz(out / "rgbd_truth.npz", **seq.truth_arrays())
+        _npz(out / "rgbd_truth.npz", R_world_to_camera=seq.path.R, t_world_to_camera=seq.path.t,
+             depth_true_m=seq.depth_true_m, body_mask=seq.body_mask,
+             joints_camera_m=seq.joints.positions, joint_names=np.array(seq.joints.names),
+             K=seq.camera.K)
         files += [out / "rgb", out / "depth", out / "rgbd_truth.npz"]
     if "pressure" in s:
         put("pressure.asf", s["pressure"])
