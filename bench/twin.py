@@ -53,23 +53,14 @@ def main() -> int:
     print(f"cohort motion 16 × 6 × 8 = {len(items)} trials, {n_frames} frames: "
           f"{gen_s:.1f} s (goal < 30 s; {gen_s / len(items) * 1e3:.1f} ms/trial)")
 
-    try:
-        from gaitscope.sim import rgbd
-        from gaitscope.sim.scenes import rgbd_robot
+    from gaitscope.sim.scenes import rgbd_robot
 
-        scene = rgbd_robot(seed=0, n_frames=2)
-        motion = scene.trial.motion
-        cam = scene.sensors["camera"]
-        poses = scene.sensors["poses"]
-        t0 = time.perf_counter()
-        reps = 5
-        for _ in range(reps):
-            rgbd.render_sequence(motion.slice_frames(0, 1), poses[:1], camera=cam,
-                                 rng=np.random.default_rng(0))
-        print(f"RGB-D frame 640×480 (colour + depth + noise): "
-              f"{(time.perf_counter() - t0) / reps * 1e3:.0f} ms")
-    except ImportError as exc:  # pragma: no cover
-        print(f"RGB-D renderer not available: {exc}")
+    rgbd_robot(seed=0, n_frames=1)  # builds and caches the room textures
+    t0 = time.perf_counter()
+    scene = rgbd_robot(seed=0, n_frames=10)
+    per_frame = (time.perf_counter() - t0) / len(scene.sensors["rgbd"])
+    print(f"RGB-D robot scene 640×480 (colour + depth + noise + truth): "
+          f"{per_frame * 1e3:.0f} ms/frame (10 frames, incl. the walk and robot path)")
 
     X = np.stack([features(i.trial) for i in items])
     y = np.array([PATTERNS.index(i.pattern) for i in items])
@@ -85,7 +76,7 @@ def main() -> int:
         half = rng.permutation(8)[:4]
         test = np.isin(rep, half)
         intra.append((nearest_centroid(X[~test], y[~test], X[test]) == y[test]).mean())
-    print(f"nearest-centroid baseline on true-angle summaries (6 classes, chance 16.7 %):")
+    print("nearest-centroid baseline on true-angle summaries (6 classes, chance 16.7 %):")
     print(f"  LOSO          {np.mean(loso) * 100:5.1f} ± {np.std(loso) * 100:4.1f} %   "
           f"(seed 001 best: 61.6 %)")
     print(f"  intra-subject {np.mean(intra) * 100:5.1f} ± {np.std(intra) * 100:4.1f} %")

@@ -94,7 +94,8 @@ def test_demo_runs_and_measures_against_truth(tmp_path, capsys):
     res = run_demo(tmp_path / "again")
     truth = walk()
     assert res.values["speed_m_s"] == pytest.approx(truth.meta["speed_m_s"], rel=0.01)
-    assert res.values["cadence_steps_min"] == pytest.approx(truth.meta["cadence_steps_min"], rel=2e-3)
+    cadence = truth.meta["cadence_steps_min"]
+    assert res.values["cadence_steps_min"] == pytest.approx(cadence, rel=2e-3)
     assert res.values["thigh_r_m"] == pytest.approx(0.245 * 1.75, abs=1e-6)
     assert "walking speed" in out and (tmp_path / "demo" / "demo_walk.c3d").exists()
 
@@ -158,3 +159,22 @@ def test_convert_trc_to_c3d_and_angles_to_mot(tmp_path, trial, capsys):
     np.testing.assert_allclose(mot.select(trial.angles.names).deg, trial.angles.deg, atol=1e-4)
     code, _, err = run(["convert", str(trc), str(tmp_path / "angles.mot")], capsys)
     assert code == 2 and "no joint angles" in err
+
+
+@pytest.mark.parametrize("scene,expect", [("stereo", "calibration.toml"),
+                                          ("walkway", "pressure.asf")])
+def test_simulate_writes_a_scene(tmp_path, capsys, scene, expect):
+    code, out, err = run(["simulate", "--scene", scene, "--out", str(tmp_path), "--seed", "1"],
+                         capsys)
+    assert code in (0, None), err
+    assert (tmp_path / expect).exists() and (tmp_path / "truth.c3d").exists()
+
+
+def test_simulate_cohort_and_bad_pattern(tmp_path, capsys):
+    code, out, err = run(["simulate", "--scene", "cohort", "--subjects", "1", "--repeats", "1",
+                          "--out", str(tmp_path)], capsys)
+    assert code in (0, None), err
+    assert len(list(tmp_path.glob("S01_*.c3d"))) == 6
+    code, _, err = run(["simulate", "--pattern", "limping", "--out", str(tmp_path / "x")],
+                       capsys)
+    assert code == 2 and "limping" in err

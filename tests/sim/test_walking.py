@@ -138,10 +138,10 @@ def test_bones_are_rigid_and_stance_feet_do_not_slide():
                 on = xyz[:, 2] < 0.002
                 if on.sum() > 1:  # while on the floor in stance, the point stays put
                     assert np.ptp(xyz[on, :2], axis=0).max() <= 0.01
-    # double support is not closed exactly (see sim.walking): a foot may dip a little
-    # below the floor while the other takes over the body's weight
+    # the chain is closed in double support by least squares (sim.walking): feet stay
+    # within a few millimetres of the floor, never a centimetre below it
     for p in ("heel_l", "toe_l", "heel_r", "toe_r"):
-        assert m[p][:, 2].min() > -0.025
+        assert m[p][:, 2].min() > -0.01
 
 
 def test_events_agree_with_foot_velocity(normal_walkers):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+
 from gaitscope.data._validate import ReadOnlyDict, positive_or_nan, set_frozen
 from gaitscope.errors import InvalidInput
 

@@ -14,8 +14,11 @@ No stage imports this package; tests, benchmarks and the demo do.
 """
 
 from gaitscope.sim.anthropometry import Body, make_body, random_body
+from gaitscope.sim.cohort import cohort
 from gaitscope.sim.patterns import PATTERNS, Style, random_style
+from gaitscope.sim.scenes import Scene, make_scene, rgbd_robot, stereo_lab, walkway_lab, write_scene
 from gaitscope.sim.subject_walk import simulate_walk, walk
 
-__all__ = ["Body", "PATTERNS", "Style", "make_body", "random_body", "random_style",
-           "simulate_walk", "walk"]
+__all__ = ["Body", "PATTERNS", "Scene", "Style", "cohort", "make_body", "make_scene",
+           "random_body", "random_style", "rgbd_robot", "simulate_walk", "stereo_lab", "walk",
+           "walkway_lab", "write_scene"]

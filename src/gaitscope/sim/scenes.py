@@ -140,18 +140,19 @@ def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0
     Returns
     -------
     Scene
-        ``sensors``: ``walkway`` (geometry), ``pressure`` (Pressure at 50 Hz) and its
-        truth, ``camera`` placed so the frame's image satisfies seed 000 eq. (2), and
-        ``corners`` (the frame corners a', b', c', d' in the image).
+        ``sensors``: ``walkway`` (geometry, 2035 × 455 mm frame, 208 × 44 sensors of
+        8.4 mm), ``pressure`` (Pressure at 50 Hz), ``pressure_truth`` (forces, centres of
+        pressure, steps with their M points), ``camera`` placed so the frame's image
+        satisfies seed 000 eq. (2), and ``corners`` (a', b', c', d' pixels, ``(4, 2)``).
     """
     from gaitscope.sim import walkway as ww
 
     rng = np.random.default_rng(seed)
-    trial = _subject_trial(rng, pattern, duration_s=3.0, rate_hz=100.0, start_xy=(0.2, 0.0))
-    walkway = ww.Walkway()
+    trial = _subject_trial(rng, pattern, duration_s=3.5, rate_hz=100.0, start_xy=(0.0, 0.0))
+    walkway = ww.Walkway(centre_m=(2.2, 0.0))
     pressure, truth = ww.render_pressure(trial, walkway, rate_hz=rate_hz,
                                          body_mass_kg=trial.subject.mass_kg, rng=rng)
-    camera = ww.walkway_camera(walkway, distance_m=3.0, rng=rng)
+    camera = ww.walkway_camera(walkway)
     corners = ww.frame_corner_pixels(camera, walkway)
     return Scene("walkway", trial, {"walkway": walkway, "pressure": pressure,
                                     "pressure_truth": truth, "camera": camera,
@@ -240,8 +241,20 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
     if "camera" in s and "rgbd" not in s:
         put("camera.toml", CameraRig((s["camera"],)))
     if "corners" in s:
-        (out / "frame_corners.json").write_text(json.dumps(
-            {k: np.asarray(v).tolist() for k, v in dict(s["corners"]).items()}, indent=1))
+        corners = np.asarray(s["corners"], dtype=float)
+        text = json.dumps({name: corners[i].tolist() for i, name in enumerate("abcd")}, indent=1)
+        from gaitscope.io._common import atomic_path
+
+        with atomic_path(out / "frame_corners.json") as tmp:
+            tmp.write_text(text)
         files.append(out / "frame_corners.json")
+    if "pressure_truth" in s:
+        truth = s["pressure_truth"]
+        _npz(out / "pressure_truth.npz", times_s=truth.times_s, force_n=truth.force_n,
+             cop_m=truth.cop_m, equal_load_s=truth.equal_load_s,
+             m_points_m=np.array([st.m_m for st in truth.steps]),
+             heel_points_m=np.array([st.heel_m for st in truth.steps]),
+             step_sides=np.array([st.side for st in truth.steps]))
+        files.append(out / "pressure_truth.npz")
     return files
 

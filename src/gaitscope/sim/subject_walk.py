@@ -128,7 +128,8 @@ def simulate_walk(body: Body | None = None, pattern: str = "normal", style: Styl
                                  start_phase=start_phase, rng=rng)
     curves = joint_curves(pattern, style, phase, cycle, rng)
     points, support, curves = skeleton_positions(body, curves, phase, cycle,
-                                                 heading_rad=heading_rad, start_xy=start_xy)
+                                                 heading_rad=heading_rad, start_xy=start_xy,
+                                                 rate_hz=rate_hz)
     names = tuple(points)
     motion = Motion(np.stack([points[k] for k in names], axis=1), names, rate_hz, frame="lab")
     events = phase_events(phase, cycle, rate_hz)
