@@ -124,8 +124,9 @@ def simulate(
                 progress.advance(task)
         console.print(f"wrote {total} trials (C3D: markers, true angles, events) to {out}")
         return
+    options = {"calibration_views": 10} if scene == "stereo" else {}
     with console.status(f"rendering the {scene} scene…"):
-        result = make_scene(scene, seed=seed, pattern=pattern)
+        result = make_scene(scene, seed=seed, pattern=pattern, **options)
         files = write_scene(result, out)
     console.print(f"{result.name} scene: {result.trial}")
     for f in files:

@@ -11,7 +11,7 @@ from gaitscope.sim.scenes import make_scene, rgbd_robot, stereo_lab, walkway_lab
 
 @pytest.fixture(scope="module")
 def stereo():
-    return stereo_lab(seed=3, duration_s=2.0)
+    return stereo_lab(seed=3, duration_s=2.0, calibration_views=2)
 
 
 def test_stereo_scene_writes_files_that_read_back(stereo, tmp_path):
@@ -26,6 +26,8 @@ def test_stereo_scene_writes_files_that_read_back(stereo, tmp_path):
     point = np.array([[2.0, 0.0, 0.9]])
     np.testing.assert_allclose(rig.project(point), stereo.sensors["rig"].project(point),
                                atol=1e-6)
+    board = np.load(tmp_path / "checkerboard" / "cam0" / "truth.npz")
+    assert board["corners_px"].shape == (2, 54, 2)
     view = np.load(tmp_path / "markers.npz")
     np.testing.assert_array_equal(view["xy"], stereo.sensors["markers"].keypoints.xy)
 

@@ -67,7 +67,8 @@ def _subject_trial(rng: np.random.Generator, pattern: str, *, duration_s: float,
 
 def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
                duration_s: float = 4.0, rate_hz: float = 50.0, noise_px: float = 0.3,
-               drop_rate: float = 0.01, images: bool = False) -> Scene:
+               drop_rate: float = 0.01, images: bool = False,
+               calibration_views: int = 0) -> Scene:
     """Seed 002's two-webcam marker lab (§4.1, §5.1).
 
     The subject walks along +x past the cameras (x from 0 to about 5 m); the cameras
@@ -79,7 +80,8 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
     Scene
         ``sensors``: ``rig`` (CameraRig), ``markers`` (TrialView: marker pixels on each
         camera's clock + truth), ``rod`` (RodView), ``drop`` (DropView), and with
-        ``images`` the rendered marker images of the first camera (``marker_images``).
+        ``images`` the rendered marker images of the first camera (``marker_images``),
+        and ``checkerboard`` ``{camera name: [BoardView(image, corners_px, R, t), …]}``.
     """
     from gaitscope.sim import cameras
 
@@ -94,6 +96,11 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
     drop = cameras.dropped_object(rig, release_s=0.5, duration_s=1.5, rate_hz=rate_hz,
                                   start_offsets_s=offsets, rng=rng)
     sensors: dict[str, Any] = {"rig": rig, "markers": markers, "rod": rod, "drop": drop}
+    if calibration_views:
+        from gaitscope.sim.targets import checkerboard_views
+
+        sensors["checkerboard"] = {cam.name: checkerboard_views(cam, n_views=calibration_views,
+                                                                rng=rng) for cam in rig}
     if images:
         frames = np.arange(0, trial.motion.n_frames, max(1, int(100 // rate_hz)))
         sensors["marker_images"] = cameras.render_marker_images(trial.motion, rig[0], frames,
@@ -222,6 +229,15 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
         write_image_sequence(folder, images)
         _npz(out / "marker_images_truth.npz", truth_xy=truth)
         files += [folder, out / "marker_images_truth.npz"]
+    if "checkerboard" in s:
+        for name, views in s["checkerboard"].items():
+            folder = out / "checkerboard" / name
+            folder.mkdir(parents=True, exist_ok=True)
+            for k, view in enumerate(views):
+                cv2.imwrite(str(folder / f"{k:03d}.png"), view.image)
+            _npz(folder / "truth.npz", corners_px=np.stack([v.corners_px for v in views]),
+                 R=np.stack([v.R for v in views]), t=np.stack([v.t for v in views]))
+            files.append(folder)
     if "rgbd" in s:
         seq = s["rgbd"]
         from gaitscope.io.depth import write_depth_png
