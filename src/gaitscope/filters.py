@@ -1,1 +1,0 @@
-"""Signal filters for trajectories: zero-lag Butterworth, gap filling, Kalman + RTS smoothing."""
