@@ -16,6 +16,7 @@ SUBJECT_PARAMETERS = (
     "knee_width_l_m", "knee_width_r_m",
     "ankle_width_l_m", "ankle_width_r_m",
     "inter_asis_m", "asis_trochanter_l_m", "asis_trochanter_r_m",
+    "marker_diameter_m",
 )
 """Known anthropometric parameters (those a Plug-in-Gait-style model needs), metres."""
 

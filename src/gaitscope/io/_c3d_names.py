@@ -33,6 +33,7 @@ PROCESSING_MM = {
     "InterAsisDistance": "inter_asis_m",
     "LAsisTrocanterDistance": "asis_trochanter_l_m",
     "RAsisTrocanterDistance": "asis_trochanter_r_m",
+    "MarkerDiameter": "marker_diameter_m",
 }
 """Vicon ``PROCESSING`` parameters (millimetres) → :data:`SUBJECT_PARAMETERS` (metres)."""
 
