@@ -9,6 +9,7 @@ import pytest
 from gaitscope import io
 from gaitscope.cli import main
 from gaitscope.sim import walk
+from tests.conftest import shared_file
 
 
 def run(argv, capsys):
@@ -178,3 +179,21 @@ def test_simulate_cohort_and_bad_pattern(tmp_path, capsys):
     code, _, err = run(["simulate", "--pattern", "limping", "--out", str(tmp_path / "x")],
                        capsys)
     assert code == 2 and "limping" in err
+
+
+def test_analyze_a_real_trial(tmp_path, capsys):
+    walk_ = shared_file("c3d", "btk", "PiG_Motion-FlatFoot-Hole.c3d")
+    static = shared_file("c3d", "btk", "PiG_Calibration-FlatFoot-Hole.c3d")
+    code, out, err = run(["analyze", str(walk_), "--static", str(static), "--flat-foot",
+                          "--marker-diameter-mm", "16", "--out", str(tmp_path)], capsys)
+    assert code in (0, None), err
+    assert "plug-in-gait" in out and "GPS" in out
+    assert (tmp_path / "analysis.c3d").exists() and (tmp_path / "parameters.json").exists()
+
+
+def test_analyze_a_bad_file_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "walk.trc"
+    bad.write_text("PathFileType\t4\n")
+    code, _, err = run(["analyze", str(bad), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and "walk.trc" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

@@ -93,6 +93,68 @@ def convert(
 
 
 @app.command()
+def analyze(
+    trial: Annotated[Path, typer.Argument(help="The walking trial (.c3d or .trc).")],
+    out: Annotated[Path, typer.Option(help="Folder for the results.")] = Path("analysis"),
+    static: Annotated[Path | None, typer.Option(help="Static calibration trial (.c3d).")]
+    = None,
+    flat_foot: Annotated[bool, typer.Option(help="Plug-in Gait flat-foot calibration.")]
+    = False,
+    marker_diameter_mm: Annotated[float | None, typer.Option(
+        help="Marker diameter (default: the file's PROCESSING:MarkerDiameter, else 14).")]
+    = None,
+    cutoff_hz: Annotated[float | None, typer.Option(
+        help="Low-pass the trajectories first (zero-lag Butterworth); default: as recorded.")]
+    = None,
+) -> None:
+    """Joint angles, gait events, cycles, spatiotemporal parameters and GPS of a trial."""
+    from gaitscope import io
+    from gaitscope.data import Trial
+    from gaitscope.pipelines.analyze import analyze_trial, write_analysis
+
+    def as_trial(path: Path) -> Trial:
+        obj = io.read(path)
+        if isinstance(obj, Trial):
+            return obj
+        if type(obj).__name__ == "Motion":
+            return Trial(obj)
+        from gaitscope.errors import InvalidInput
+
+        raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
+
+    with console.status("analysing…"):
+        walk = as_trial(trial)
+        calib = as_trial(static) if static is not None else None
+        result = analyze_trial(walk, calib, flat_foot=flat_foot, cutoff_hz=cutoff_hz,
+                               marker_diameter_m=None if marker_diameter_mm is None
+                               else marker_diameter_mm / 1000.0)
+        files = write_analysis(result, out)
+    p = result.parameters
+    table = Table(title=f"{trial.name} — {result.model} model", title_justify="left")
+    for col in ("parameter", "left", "right"):
+        table.add_column(col, justify="left" if col == "parameter" else "right")
+    for name, unit in (("stride_length_m", "m"), ("step_length_m", "m"), ("stride_time_s", "s"),
+                       ("stance_pct", "%"), ("double_support_pct", "%"), ("step_width_m", "m")):
+        row = [name.replace("_", " ")]
+        for s in "LR":
+            mean, sd = p.per_side[s].get(name, (float("nan"), float("nan")))
+            row.append(f"{mean:.3f} ± {sd:.3f} {unit}")
+        table.add_row(*row)
+    table.add_row("GPS", *(f"{result.gps[s][0]:.2f}°" if s in result.gps else "—" for s in "LR"))
+    console.print(table)
+    console.print(f"speed {p.speed_m_s:.3f} m/s, cadence {p.cadence_steps_min:.1f} steps/min, "
+                  f"{len(result.trial.events)} events")
+    if result.event_check:
+        ec = result.event_check
+        console.print(f"events vs the file's: heel strike median "
+                      f"{ec['heel_strike_median_abs_ms']:.1f} ms, toe off "
+                      f"{ec['toe_off_median_abs_ms']:.1f} ms")
+    console.print("files written:")
+    for f in files:
+        console.print(f"  {f}")
+
+
+@app.command()
 def simulate(
     scene: Annotated[str, typer.Option(help="stereo (seed 002), rgbd (seed 001), walkway "
                                             "(seed 000) or cohort (seed 001's 16 × 6 × 8).")]

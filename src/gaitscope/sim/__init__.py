@@ -3,7 +3,8 @@
 No stage imports this package; tests, benchmarks and the demo do.
 
 - :mod:`~gaitscope.sim.anthropometry`: subjects (segment lengths from height);
-- :mod:`~gaitscope.sim.normative`: normal joint-angle curves (Schwartz et al. 2008);
+- :mod:`~gaitscope.sim.normative`: normal joint-angle curves (Schwartz et al. 2008, from
+  :mod:`gaitscope.gait.reference`);
 - :mod:`~gaitscope.sim.patterns`: the six gait patterns and per-subject style;
 - :mod:`~gaitscope.sim.walking`: 3D forward kinematics with non-sliding stance feet;
 - :mod:`~gaitscope.sim.subject_walk`: one trial with its ground truth;

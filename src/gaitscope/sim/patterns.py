@@ -30,7 +30,7 @@ import numpy as np
 
 from gaitscope.data._validate import ReadOnlyDict
 from gaitscope.errors import InvalidInput
-from gaitscope.sim.normative import COMPONENTS, normative_mean
+from gaitscope.gait.reference import COMPONENTS, normative_mean
 
 __all__ = ["PATTERNS", "Style", "random_style", "joint_curves", "FOOT_OFF"]
 

@@ -1,0 +1,218 @@
+"""The gait-analysis job: one trial in, the numbers a gait lab reports out.
+
+Steps: read the trial (C3D or TRC); optionally low-pass the markers; joint angles — a
+Plug-in-Gait-style model when the PiG lower-body markers are there (calibrated on the
+static trial when one is given), otherwise clinical sagittal angles from joint
+centres (e.g. a markerless or simulated skeleton); heel strikes and toe offs (Zeni et
+al. 2008, refined); gait cycles normalised to 0–100 %; spatiotemporal parameters,
+bone lengths, and the Gait Profile Score against the normal band.
+
+:func:`write_analysis` writes angles (CSV, MOT), a C3D that keeps the markers, puts
+the events in the EVENT group and the angles as Plug-in-Gait-named points
+(``LKneeAngles`` …), events (CSV), cycles (CSV), parameters (JSON and CSV).
+"""
+
+from __future__ import annotations
+
+import csv
+import io as _stdio
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitscope.data import Angles, Trial
+from gaitscope.errors import InvalidInput
+
+__all__ = ["Analysis", "analyze_trial", "write_analysis", "PIG_MARKERS_NEEDED"]
+
+PIG_MARKERS_NEEDED = ("LASI", "RASI", "LTHI", "RTHI", "LKNE", "RKNE", "LTIB", "RTIB", "LANK",
+                      "RANK", "LTOE", "RTOE")
+"""Markers whose presence selects the Plug-in-Gait model."""
+
+
+@dataclass
+class Analysis:
+    """Everything the analysis of one trial produced.
+
+    Attributes
+    ----------
+    trial
+        The input trial with the computed ``angles`` and detected ``events``.
+    model
+        ``"plug-in-gait"`` or ``"joint-centres"``.
+    cycles
+        Side → ``(cycles (n, 101, angles), names)``.
+    parameters
+        The :class:`~gaitscope.gait.parameters.SpatioTemporal` result.
+    bone_lengths_m
+        Segment → ``(mean, sd)`` in metres (joint-centre models only).
+    gps
+        Side → ``(gps_deg, {variable: gvs_deg})`` (Baker et al. 2009).
+    event_check
+        When the file held events: kind → median absolute error (s) of the detected
+        events against them, and counts.
+    """
+
+    trial: Trial
+    model: str
+    cycles: dict[str, tuple[np.ndarray, tuple[str, ...]]] = field(default_factory=dict)
+    parameters: Any = None
+    bone_lengths_m: dict[str, tuple[float, float]] = field(default_factory=dict)
+    gps: dict[str, tuple[float, dict[str, float]]] = field(default_factory=dict)
+    event_check: dict[str, float] = field(default_factory=dict)
+
+
+def _has_pig_markers(trial: Trial) -> bool:
+    from gaitscope.skeleton import pig_label
+
+    labels = {pig_label(n) for n in trial.motion.names}
+    return all(m in labels for m in PIG_MARKERS_NEEDED)
+
+
+def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
+            marker_diameter_m: float | None) -> tuple[Angles, str]:
+    if _has_pig_markers(trial):
+        from gaitscope.kinematics.pig import PlugInGait
+
+        source = static if static is not None else trial
+        diameter = marker_diameter_m
+        if diameter is None and source.subject is not None:
+            diameter = source.subject.parameters.get("marker_diameter_m")
+        model = PlugInGait(flat_foot=flat_foot,
+                           **({"marker_diameter_m": diameter} if diameter else {}))
+        if static is not None:
+            model.calibrate(static)
+        return model.angles(trial), "plug-in-gait"
+    from gaitscope.kinematics.sagittal import clinical_sagittal_angles
+
+    return clinical_sagittal_angles(trial.motion), "joint-centres"
+
+
+def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool = False,
+                  marker_diameter_m: float | None = None, cutoff_hz: float | None = None,
+                  detect_events: bool = True) -> Analysis:
+    """Analyse one walking trial.
+
+    Parameters
+    ----------
+    trial
+        The walk (markers or joint centres, metres).
+    static
+        The subject's static calibration trial (Plug-in-Gait model only).
+    flat_foot, marker_diameter_m
+        Plug-in-Gait options (the diameter defaults to the file's
+        ``PROCESSING:MarkerDiameter``, else 14 mm).
+    cutoff_hz
+        Low-pass the trajectories first (zero-lag 4th-order Butterworth); ``None``:
+        use them as they are (Vicon exports are already filtered).
+    detect_events
+        Detect heel strikes and toe offs (Zeni 2008, refined); if false, use the
+        trial's own events.
+    """
+    from gaitscope.gait.cycles import segment_cycles
+    from gaitscope.gait.events import ZeniEvents, match_events
+    from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
+    from gaitscope.gait.parameters import bone_lengths, spatiotemporal
+
+    if cutoff_hz:
+        from gaitscope.filters import butterworth
+
+        trial = trial.replace(motion=butterworth(trial.motion, cutoff_hz=cutoff_hz))
+    angles, model = _angles(trial, static, flat_foot, marker_diameter_m)
+    recorded = trial.events
+    if detect_events:
+        events = ZeniEvents().detect(trial).events_
+    elif recorded is not None and len(recorded):
+        events = recorded
+    else:
+        raise InvalidInput("the trial holds no events; let gaitscope detect them",
+                           source="analyze", field="events")
+    out = Analysis(trial.replace(angles=angles, events=events), model)
+    m = trial.motion
+    if detect_events and recorded is not None and len(recorded.select(kind="heel_strike")):
+        match = match_events(events, recorded, start_s=m.t0_s, end_s=m.t0_s + m.duration_s)
+        out.event_check = {
+            **{f"{k}_median_abs_ms": match.median_abs_ms(k) for k in ("heel_strike", "toe_off")},
+            **{f"{k}_missed": float(v) for k, v in match.missed.items()},
+            **{f"{k}_false": float(v) for k, v in match.false.items()},
+        }
+    for side in "LR":
+        try:
+            cyc, _, _ = segment_cycles(angles, events, side)
+        except InvalidInput:
+            continue
+        out.cycles[side] = (cyc, angles.names)
+        suffix = f"_{side.lower()}"
+        variables = {}
+        for var in GPS_VARIABLES:
+            name = var + suffix
+            if name in angles.names and len(cyc):
+                variables[name] = cyc[:, :, angles.index(name)]
+        if variables:
+            out.gps[side] = gait_profile_score(variables)
+    out.parameters = spatiotemporal(out.trial, events=events)
+    if model == "joint-centres":
+        out.bone_lengths_m = {k: (float(v[0]), float(v[1]))
+                              for k, v in bone_lengths(m).items()}
+    return out
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    from gaitscope.io._common import atomic_path
+
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def write_analysis(result: Analysis, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write the analysis into ``out_dir``; returns the files written."""
+    from gaitscope import io
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    trial = result.trial
+    files = []
+    for name, obj in (("angles.csv", trial.angles), ("angles.mot", trial.angles),
+                      ("analysis.c3d", trial)):
+        io.write(out / name, obj)
+        files.append(out / name)
+    ev = trial.events
+    buf = _stdio.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["time_s", "side", "kind"])
+    for t, s, k in zip(ev.time_s, ev.side, ev.kind, strict=True):
+        w.writerow([f"{t:.6f}", s, k])
+    _atomic_text(out / "events.csv", buf.getvalue())
+    files.append(out / "events.csv")
+    for side, (cyc, names) in result.cycles.items():
+        buf = _stdio.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["cycle", "percent", *names])
+        for c in range(cyc.shape[0]):
+            for p in range(cyc.shape[1]):
+                w.writerow([c, p, *(f"{v:.6g}" for v in cyc[c, p])])
+        _atomic_text(out / f"cycles_{side}.csv", buf.getvalue())
+        files.append(out / f"cycles_{side}.csv")
+    params = result.parameters.as_dict() if result.parameters is not None else {}
+    summary = {
+        "model": result.model,
+        "parameters": params,
+        "gps_deg": {s: g for s, (g, _) in result.gps.items()},
+        "gvs_deg": {s: v for s, (_, v) in result.gps.items()},
+        "bone_lengths_m": result.bone_lengths_m,
+        "event_check": result.event_check,
+        "n_cycles": {s: int(c.shape[0]) for s, (c, _) in result.cycles.items()},
+    }
+    _atomic_text(out / "parameters.json", json.dumps(summary, indent=1, default=float))
+    buf = _stdio.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["parameter", "value"])
+    for k, v in params.items():
+        w.writerow([k, f"{v:.6g}"])
+    _atomic_text(out / "parameters.csv", buf.getvalue())
+    files += [out / "parameters.json", out / "parameters.csv"]
+    return files

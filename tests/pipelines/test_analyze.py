@@ -1,0 +1,58 @@
+"""The analysis job end to end: real Vicon trials and the digital twin."""
+
+import numpy as np
+import pytest
+
+from gaitscope import io
+from gaitscope.pipelines.analyze import analyze_trial, write_analysis
+from gaitscope.sim import walk
+from tests.conftest import shared_file
+
+
+@pytest.fixture(scope="module")
+def hc002d06():
+    static = io.read(shared_file("c3d", "biomechzoo", "HC002D02.c3d"))
+    walk_ = io.read(shared_file("c3d", "biomechzoo", "HC002D06.c3d"))
+    return walk_, analyze_trial(walk_, static, flat_foot=True)
+
+
+def test_real_walk_angles_match_vicon_plug_in_gait(hc002d06):
+    walk_, result = hc002d06
+    assert result.model == "plug-in-gait"
+    ours, vicon = result.trial.angles, walk_.angles
+    for name in ours.names:
+        rmse = np.sqrt(np.nanmean((ours[name] - vicon[name]) ** 2))
+        assert rmse < 0.01, name  # measured ≤ 1e-6° on this subject (10 mm markers)
+
+
+def test_real_walk_events_match_vicon(hc002d06):
+    _, result = hc002d06
+    ec = result.event_check
+    # measured: heel strike 7.8 ms, toe off 4.4 ms median; none missed or false
+    assert ec["heel_strike_median_abs_ms"] < 15 and ec["toe_off_median_abs_ms"] < 10
+    assert ec["heel_strike_missed"] == ec["toe_off_missed"] == 0
+    assert ec["heel_strike_false"] == ec["toe_off_false"] == 0
+
+
+def test_real_walk_outputs_read_back_as_a_vicon_file(hc002d06, tmp_path):
+    _, result = hc002d06
+    files = write_analysis(result, tmp_path)
+    assert {f.name for f in files} >= {"angles.csv", "angles.mot", "analysis.c3d",
+                                       "events.csv", "parameters.json"}
+    back = io.read(tmp_path / "analysis.c3d")
+    assert "LKneeAngles" in back.meta["labels"] and "RFootProgressAngles" in back.meta["labels"]
+    np.testing.assert_allclose(back.angles["knee_flexion_l"],
+                               result.trial.angles["knee_flexion_l"], atol=1e-4)
+    np.testing.assert_allclose(back.events.time_s, result.trial.events.time_s, atol=1e-6)
+    assert back.motion.names == result.trial.motion.names
+
+
+def test_twin_spatiotemporal_and_events_against_truth():
+    truth = walk(duration_s=6.0)
+    result = analyze_trial(truth)
+    p = result.parameters
+    assert p.speed_m_s == pytest.approx(truth.meta["speed_m_s"], rel=0.02)
+    assert p.cadence_steps_min == pytest.approx(truth.meta["cadence_steps_min"], rel=0.02)
+    ec = result.event_check  # detected vs the twin's true events
+    assert ec["heel_strike_median_abs_ms"] < 20 and ec["toe_off_median_abs_ms"] < 20
+    assert set(result.cycles) == {"L", "R"} and result.cycles["L"][0].shape[1] == 101
