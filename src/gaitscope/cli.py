@@ -92,6 +92,28 @@ def convert(
         console.print(f"[yellow]note:[/] {dst.suffix} cannot hold {what}; not written")
 
 
+def _measurements(items: list[str]) -> dict[str, float]:
+    """``["leg_length_l=940", …]`` (mm) → ``{"leg_length_l_m": 0.94, …}``."""
+    from gaitscope.data import SUBJECT_PARAMETERS
+    from gaitscope.errors import InvalidInput
+
+    out = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        name = key.strip().removesuffix("_m").removesuffix("_mm") + "_m"
+        try:
+            mm = float(value)
+        except ValueError:
+            raise InvalidInput(f"expected NAME=MILLIMETRES, got {item!r}",
+                               source="--measure", field=key) from None
+        if name not in SUBJECT_PARAMETERS or not mm > 0:
+            raise InvalidInput(f"unknown measurement or not > 0: {item!r}; known: "
+                               f"{', '.join(k[:-2] for k in SUBJECT_PARAMETERS)}",
+                               source="--measure", field=key)
+        out[name] = mm / 1000.0
+    return out
+
+
 @app.command()
 def analyze(
     trial: Annotated[Path, typer.Argument(help="The walking trial (.c3d or .trc).")],
@@ -106,6 +128,11 @@ def analyze(
     cutoff_hz: Annotated[float | None, typer.Option(
         help="Low-pass the trajectories first (zero-lag Butterworth); default: as recorded.")]
     = None,
+    measure: Annotated[list[str] | None, typer.Option(
+        "--measure", help="A subject measurement in millimetres overriding the file's, e.g. "
+                          "--measure leg_length_l=940 --measure knee_width_r=105 "
+                          "(leg_length, knee_width, ankle_width _l/_r, inter_asis, "
+                          "asis_trochanter_l/_r).")] = None,
 ) -> None:
     """Joint angles, gait events, cycles, spatiotemporal parameters and GPS of a trial."""
     from gaitscope import io
@@ -122,12 +149,13 @@ def analyze(
 
         raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
 
+    measurements = _measurements(measure or [])
     with console.status("analysing…"):
         walk = as_trial(trial)
         calib = as_trial(static) if static is not None else None
         result = analyze_trial(walk, calib, flat_foot=flat_foot, cutoff_hz=cutoff_hz,
                                marker_diameter_m=None if marker_diameter_mm is None
-                               else marker_diameter_mm / 1000.0)
+                               else marker_diameter_mm / 1000.0, measurements=measurements)
         files = write_analysis(result, out)
     p = result.parameters
     table = Table(title=f"{trial.name} — {result.model} model", title_justify="left")

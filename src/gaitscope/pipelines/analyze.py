@@ -74,7 +74,8 @@ def _has_pig_markers(trial: Trial) -> bool:
 
 
 def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
-            marker_diameter_m: float | None) -> tuple[Angles, str]:
+            marker_diameter_m: float | None, measurements: dict[str, float] | None
+            ) -> tuple[Angles, str]:
     if _has_pig_markers(trial):
         from gaitscope.kinematics.pig import PlugInGait
 
@@ -82,7 +83,7 @@ def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
         diameter = marker_diameter_m
         if diameter is None and source.subject is not None:
             diameter = source.subject.parameters.get("marker_diameter_m")
-        model = PlugInGait(flat_foot=flat_foot,
+        model = PlugInGait(flat_foot=flat_foot, measurements=measurements or None,
                            **({"marker_diameter_m": diameter} if diameter else {}))
         if static is not None:
             model.calibrate(static)
@@ -94,7 +95,8 @@ def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
 
 def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool = False,
                   marker_diameter_m: float | None = None, cutoff_hz: float | None = None,
-                  detect_events: bool = True) -> Analysis:
+                  detect_events: bool = True,
+                  measurements: dict[str, float] | None = None) -> Analysis:
     """Analyse one walking trial.
 
     Parameters
@@ -112,6 +114,9 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     detect_events
         Detect heel strikes and toe offs (Zeni 2008, refined); if false, use the
         trial's own events.
+    measurements
+        Subject measurements (keys of :data:`gaitscope.data.SUBJECT_PARAMETERS`, metres)
+        overriding the file's ``PROCESSING`` values.
     """
     from gaitscope.gait.cycles import segment_cycles
     from gaitscope.gait.events import ZeniEvents, match_events
@@ -122,7 +127,7 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
         from gaitscope.filters import butterworth
 
         trial = trial.replace(motion=butterworth(trial.motion, cutoff_hz=cutoff_hz))
-    angles, model = _angles(trial, static, flat_foot, marker_diameter_m)
+    angles, model = _angles(trial, static, flat_foot, marker_diameter_m, measurements)
     recorded = trial.events
     if detect_events:
         events = ZeniEvents().detect(trial).events_

@@ -446,4 +446,10 @@ def skeleton_positions(body: Body, curves: dict[str, np.ndarray], phase: dict[st
     xy = np.asarray(start_xy, float) - np.concatenate([np.zeros((1, 2)),
                                                        np.cumsum(step, axis=0)])
     pelvis = np.column_stack([xy, z])
+    # the truth is what the feet do: the progression angle of each foot's long axis
+    # (held through stance, free in swing) replaces the target curve
+    for s, sigma in (("l", -1.0), ("r", 1.0)):
+        d = rel[f"toe_{s}"][:, :2] - rel[f"heel_{s}"][:, :2]
+        ang = np.arctan2(d[:, 1], d[:, 0]) - heading_rad
+        curves[f"foot_progression_{s}"] = np.degrees(sigma * ((ang + np.pi) % (2 * np.pi) - np.pi))
     return {k: v + pelvis for k, v in rel.items()}, support, curves
