@@ -98,6 +98,7 @@ def test_demo_runs_and_measures_against_truth(tmp_path, capsys):
     cadence = truth.meta["cadence_steps_min"]
     assert res.values["cadence_steps_min"] == pytest.approx(cadence, rel=2e-3)
     assert res.values["thigh_r_m"] == pytest.approx(0.245 * 1.75, abs=1e-6)
+    assert res.values["gps_l_deg"] < 3.0  # the twin walks the normal mean (measured 1.4°)
     assert "walking speed" in out and (tmp_path / "demo" / "demo_walk.c3d").exists()
 
 

@@ -189,3 +189,19 @@ def test_every_pattern_simulates_with_full_body_names():
                      "asis_l", "psis_r", "sacrum", "knee_lat_r", "ankle_lat_l"):
             assert name in t.motion
         assert t.label == pattern
+
+
+def test_static_trial_stands_flat_and_calibrates_plug_in_gait():
+    from gaitscope.kinematics.pig import PlugInGait
+    from gaitscope.sim import static_trial, walk
+
+    static = static_trial()
+    m = static.motion
+    for p in ("heel_l", "toe_l", "heel_r", "toe_r"):
+        np.testing.assert_allclose(m[p][:, 2], 0.0, atol=1e-9)   # feet flat on the floor
+    assert np.ptp(m.positions, axis=0).max() < 1e-12              # standing still
+    trial = walk()
+    angles = PlugInGait(flat_foot=True, marker_diameter_m=0.0).calibrate(static).angles(trial)
+    # with the static offsets the PiG ankle matches the truth (measured offset 0.01°)
+    d = angles["ankle_dorsiflexion_l"] - trial.angles["ankle_dorsiflexion_l"]
+    assert abs(np.nanmean(d)) < 0.5 and np.sqrt(np.nanmean(d ** 2)) < 0.6

@@ -1,9 +1,10 @@
 """The demo job: a simulated walk through every trajectory format and back, analysed.
 
-It runs on the embedded default — the digital twin's walker — so it needs no data:
-simulate a subject, write the trial as C3D, TRC, CSV and MOT, read each back, check
-the round trips, and measure walking speed, cadence, stride length and segment
-lengths from the re-read markers against the simulator's ground truth.
+It runs on the embedded default — the digital twin — so it needs no data: simulate a
+subject, write the trial as C3D, TRC, CSV and MOT, read each back and check the round
+trips, then run the analysis job (:mod:`gaitscope.pipelines.analyze`: Plug-in-Gait
+angles from the markers, detected events, cycles, spatiotemporal parameters, GPS) on
+the re-read C3D and compare with the simulator's ground truth.
 """
 
 from __future__ import annotations
@@ -46,6 +47,14 @@ def _stride_lengths_m(motion: Motion, events: Events, side: str) -> np.ndarray:
     return np.linalg.norm(np.diff(x, axis=0), axis=1)
 
 
+def truth_body(trial: Trial):
+    """The twin's body of a :func:`gaitscope.sim.walk` trial (mean proportions)."""
+    from gaitscope.sim import make_body
+
+    s = trial.subject
+    return make_body(s.height_m, s.mass_kg, s.sex, subject_id=s.id)
+
+
 def run_demo(out_dir: str | os.PathLike[str], *, seed_height_m: float = 1.75) -> DemoResult:
     """Run the demo job, writing its files into ``out_dir`` (created if needed).
 
@@ -54,7 +63,7 @@ def run_demo(out_dir: str | os.PathLike[str], *, seed_height_m: float = 1.75) ->
     DemoResult
         Table rows for display, the files written, and the raw measured values.
     """
-    from gaitscope.sim import walk
+    from gaitscope.sim import static_trial, walk
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -83,27 +92,52 @@ def run_demo(out_dir: str | os.PathLike[str], *, seed_height_m: float = 1.75) ->
     res.rows.append(("C3D events", f"{len(c3d.events)}", f"{len(truth.events)}",
                      "exact" if ev_ok else "changed"))
 
-    m = c3d.motion  # analyse what came back from disk
-    pelvis = m["mid_hip"]
-    speed = float(np.linalg.norm(pelvis[-1, :2] - pelvis[0, :2]) / m.duration_s)
-    hs = c3d.events.select(kind="heel_strike")
-    cadence = float(60.0 / np.diff(hs.time_s).mean())
-    stride = float(np.concatenate([_stride_lengths_m(m, c3d.events, s) for s in "LR"]).mean())
+    # the analysis job on what came back from disk, events detected, not read
+    from gaitscope.pipelines.analyze import analyze_trial, write_analysis
+
+    static = static_trial(truth_body(truth))
+    io.write(out / "demo_static.c3d", static)
+    res.files.append(out / "demo_static.c3d")
+    analysis = analyze_trial(c3d.replace(events=None), io.read(out / "demo_static.c3d"),
+                             flat_foot=True)
+    p = analysis.parameters
+    m = c3d.motion
     true_stride = truth.meta["speed_m_s"] * 120.0 / truth.meta["cadence_steps_min"]
-    res.values.update(speed_m_s=speed, cadence_steps_min=cadence, stride_m=stride)
+    stride = float(np.nanmean([p.per_side[s]["stride_length_m"][0] for s in "LR"]))
+    res.values.update(speed_m_s=p.speed_m_s, cadence_steps_min=p.cadence_steps_min,
+                      stride_m=stride)
 
     def add(name: str, value: float, true: float, unit: str, fmt: str = ".3f") -> None:
         res.rows.append((name, f"{value:{fmt}} {unit}", f"{true:{fmt}} {unit}",
                          f"{abs(value - true) / abs(true) * 100:.2f} %"))
 
-    add("walking speed", speed, truth.meta["speed_m_s"], "m/s")
-    add("cadence", cadence, truth.meta["cadence_steps_min"], "steps/min", ".1f")
+    add("walking speed", p.speed_m_s, truth.meta["speed_m_s"], "m/s")
+    add("cadence", p.cadence_steps_min, truth.meta["cadence_steps_min"], "steps/min", ".1f")
     add("stride length", stride, true_stride, "m")
+    from gaitscope.gait.events import match_events
+
+    match = match_events(analysis.trial.events, truth.events, start_s=m.t0_s,
+                         end_s=m.t0_s + m.duration_s)
+    for kind, label in (("heel_strike", "heel strikes"), ("toe_off", "toe offs")):
+        missed = match.missed[kind] + match.false[kind]
+        res.rows.append((f"{label} (median |Δ|)", f"{match.median_abs_ms(kind):.1f} ms", "0",
+                         "all found" if missed == 0 else f"{missed} missed/false"))
+    for name in ("knee_flexion_r", "hip_flexion_r"):
+        d = analysis.trial.angles[name] - truth.angles[name]
+        rmse = float(np.sqrt(np.nanmean((d - np.nanmean(d)) ** 2)))
+        res.rows.append((f"{name.replace('_', ' ')} (PiG)", f"{rmse:.2f}° RMSE", "0",
+                         f"offset {np.nanmean(d):+.1f}°"))
+        res.values[f"{name}_rmse_deg"] = rmse
+    if "L" in analysis.gps:
+        res.rows.append(("Gait Profile Score (L)", f"{analysis.gps['L'][0]:.2f}°", "≈ 0",
+                         "mean walker"))
+        res.values["gps_l_deg"] = float(analysis.gps["L"][0])
     for seg, (a, b) in (("thigh_r", ("hip_r", "knee_r")), ("shank_r", ("knee_r", "ankle_r"))):
         lengths = np.linalg.norm(m[b] - m[a], axis=1)
         add(f"{seg.split('_')[0]} length ({seg[-1].upper()})", float(np.nanmean(lengths)),
             truth.subject.bone_lengths_m[seg], "m", ".4f")
         res.values[f"{seg}_m"] = float(np.nanmean(lengths))
+    res.files += write_analysis(analysis, out / "analysis")
 
     summary = out / "demo_summary.json"
     with atomic_path(summary) as tmp:

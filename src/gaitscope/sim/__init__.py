@@ -18,8 +18,9 @@ from gaitscope.sim.anthropometry import Body, make_body, random_body
 from gaitscope.sim.cohort import cohort
 from gaitscope.sim.patterns import PATTERNS, Style, random_style
 from gaitscope.sim.scenes import Scene, make_scene, rgbd_robot, stereo_lab, walkway_lab, write_scene
-from gaitscope.sim.subject_walk import simulate_walk, walk
+from gaitscope.sim.subject_walk import simulate_walk, static_trial, walk
 
 __all__ = ["Body", "PATTERNS", "Scene", "Style", "cohort", "make_body", "make_scene",
-           "random_body", "random_style", "rgbd_robot", "simulate_walk", "stereo_lab", "walk",
+           "random_body", "random_style", "rgbd_robot", "simulate_walk", "static_trial", "stereo_lab",
+           "walk",
            "walkway_lab", "write_scene"]

@@ -12,7 +12,7 @@ from gaitscope.sim.anthropometry import Body, make_body
 from gaitscope.sim.patterns import FOOT_OFF, PATTERNS, Style, joint_curves
 from gaitscope.sim.walking import skeleton_positions
 
-__all__ = ["simulate_walk", "walk", "stride_phases", "phase_events"]
+__all__ = ["simulate_walk", "static_trial", "walk", "stride_phases", "phase_events"]
 
 
 def stride_phases(n_frames: int, rate_hz: float, stride_hz: float, *, stride_cv: float = 0.0,
@@ -154,3 +154,41 @@ def walk(*, height_m: float = 1.75, mass_kg: float = 70.0, duration_s: float = 4
     """
     body = make_body(height_m, mass_kg, subject_id=subject_id)
     return simulate_walk(body, pattern, duration_s=duration_s, rate_hz=rate_hz)
+
+
+def static_trial(body: Body | None = None, *, duration_s: float = 1.0, rate_hz: float = 100.0,
+                 style: Style | None = None) -> Trial:
+    """The subject standing still in the neutral pose — a Plug-in-Gait static trial.
+
+    Pelvis at its mean tilt with the thighs vertical, knees straight, ankles neutral
+    (feet flat on the floor), feet turned out by the mean mid-stance foot progression
+    of the walking curves; no variability.
+
+    Returns
+    -------
+    Trial
+        ``motion`` with the same points as :func:`simulate_walk`, label ``"static"``.
+    """
+    from gaitscope.gait.reference import normative_mean
+
+    body = body if body is not None else make_body()
+    style = style if style is not None else Style()
+    n = int(round(duration_s * rate_hz)) + 1
+    mid = np.linspace(0.1, 0.5, 41)
+    tilt = float(np.mean(normative_mean("pelvis_tilt", mid, style.speed_nd)))
+    fp = float(np.mean(normative_mean("foot_progression", mid, style.speed_nd)))
+    zero = np.zeros(n)
+    curves = {"pelvis_tilt": zero + tilt, "pelvis_obliquity": zero, "pelvis_rotation": zero}
+    for s in "lr":
+        curves.update({f"hip_flexion_{s}": zero + tilt, f"hip_adduction_{s}": zero,
+                       f"hip_rotation_{s}": zero, f"knee_flexion_{s}": zero,
+                       f"knee_adduction_{s}": zero, f"knee_rotation_{s}": zero,
+                       f"ankle_dorsiflexion_{s}": zero, f"foot_progression_{s}": zero + fp,
+                       f"foot_inversion_{s}": zero})
+    phase = {s: np.full(n, 0.3) for s in "lr"}  # both feet in mid stance
+    cycle = {s: np.zeros(n, dtype=int) for s in "lr"}
+    points, _, curves = skeleton_positions(body, curves, phase, cycle, rate_hz=rate_hz)
+    names = tuple(points)
+    motion = Motion(np.stack([points[k] for k in names], axis=1), names, rate_hz, frame="lab")
+    return Trial(motion, angles=_truth_angles(curves, rate_hz), subject=body.subject,
+                 label="static", meta={"generator": "gaitscope.sim.static_trial"})

@@ -250,9 +250,11 @@ def _relative_points(body: Body, curves: dict[str, np.ndarray], phase: dict[str,
         if legs_only:
             continue
         sy = 1.0 if s == "l" else -1.0
-        rel[f"asis_{s}"] = _apply(R_p, np.array([0.055 * H / 1.75, sy * ia / 2, 0.075 * H / 1.75]))
+        # ASIS and PSIS level in the pelvis frame: Plug-in Gait's pelvic tilt (the
+        # ASIS–PSIS line) is then the twin's pelvic tilt
+        rel[f"asis_{s}"] = _apply(R_p, np.array([0.055 * H / 1.75, sy * ia / 2, 0.085 * H / 1.75]))
         rel[f"psis_{s}"] = _apply(R_p, np.array([-0.105 * H / 1.75, sy * 0.045 * H / 1.75,
-                                                 0.095 * H / 1.75]))
+                                                 0.085 * H / 1.75]))
     if legs_only:
         return rel
     rel["sacrum"] = (rel["psis_l"] + rel["psis_r"]) / 2
