@@ -7,10 +7,12 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+SCRIPTS = ("io_speed.py", "pig_vs_vicon.py", "events_vs_vicon.py", "analysis_twin.py",
+           "twin.py", "fuzz_long.py")
 
 if __name__ == "__main__":
     status = 0
-    for script in ("io_speed.py", "fuzz_long.py"):
+    for script in SCRIPTS:
         print(f"\n=== {script} ===", flush=True)
         sys.argv = [script]
         try:

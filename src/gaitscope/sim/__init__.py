@@ -21,6 +21,5 @@ from gaitscope.sim.scenes import Scene, make_scene, rgbd_robot, stereo_lab, walk
 from gaitscope.sim.subject_walk import simulate_walk, static_trial, walk
 
 __all__ = ["Body", "PATTERNS", "Scene", "Style", "cohort", "make_body", "make_scene",
-           "random_body", "random_style", "rgbd_robot", "simulate_walk", "static_trial", "stereo_lab",
-           "walk",
-           "walkway_lab", "write_scene"]
+           "random_body", "random_style", "rgbd_robot", "simulate_walk", "static_trial",
+           "stereo_lab", "walk", "walkway_lab", "write_scene"]
