@@ -30,7 +30,7 @@ from gaitscope.data.events import Events
 from gaitscope.data.motion import Motion
 from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.gait.events import _lowpass, foot_points, progression_xy
+from gaitscope.gait._signals import _lowpass, foot_points, progression_xy
 from gaitscope.skeleton import SEGMENTS, canonical_names
 
 __all__ = ["SpatioTemporal", "spatiotemporal", "bone_lengths", "symmetry_index", "PARAMETERS"]
