@@ -56,3 +56,19 @@ def test_twin_spatiotemporal_and_events_against_truth():
     ec = result.event_check  # detected vs the twin's true events
     assert ec["heel_strike_median_abs_ms"] < 20 and ec["toe_off_median_abs_ms"] < 20
     assert set(result.cycles) == {"L", "R"} and result.cycles["L"][0].shape[1] == 101
+
+
+def test_opencap_trc_is_turned_z_up_and_renamed():
+    from gaitscope.data import Trial
+    from gaitscope.pipelines.analyze import canonical_joints, z_up
+
+    raw = Trial(io.read(shared_file("opencap", "walk.trc")))   # OpenSim: y up, BODY_25 names
+    t = z_up(canonical_joints(raw))
+    m = t.motion
+    assert "heel_l" in m and "mid_hip" in m
+    # pelvis about 1 m above the heels, and the heels on the floor's level
+    assert 0.8 < np.nanmean(m["mid_hip"][:, 2] - m["heel_l"][:, 2]) < 1.2
+    result = analyze_trial(raw)
+    assert result.model == "joint-centres"
+    assert 1.2 < result.parameters.speed_m_s < 1.8          # 5.5 m in 3.7 s
+    assert 0.05 < result.parameters.per_side["L"]["step_width_m"][0] < 0.2

@@ -73,6 +73,48 @@ def _has_pig_markers(trial: Trial) -> bool:
     return all(m in labels for m in PIG_MARKERS_NEEDED)
 
 
+def canonical_joints(trial: Trial) -> Trial:
+    """``trial`` with pose-model joint labels (BODY_25, COCO, MediaPipe: ``RHip``,
+    ``LHeel``, ``midHip`` … as OpenPose and OpenCap write them) renamed to canonical
+    names; a trial that has no such labels is returned as it is."""
+    from gaitscope.skeleton import KEYPOINT_MODELS
+
+    table = {label.lower(): name for model in KEYPOINT_MODELS.values()
+             for label, name in model.items()}
+    names = trial.motion.names
+    renamed = tuple(table.get(n.lower(), n) for n in names)
+    if renamed == names or len(set(renamed)) != len(renamed):
+        return trial
+    return trial.replace(motion=trial.motion.rename(dict(zip(names, renamed, strict=True))))
+
+
+def z_up(trial: Trial) -> Trial:
+    """``trial`` turned so that up is +z (gaitscope's lab frame), if it is not already.
+
+    OpenSim and OpenCap files put up along +y.  Up is taken as the axis along which the
+    hips (or pelvis markers) lie furthest from the feet, on average; its sign from the
+    same vector.  A trial without such points is returned as it is.
+    """
+    m = trial.motion
+    high = [n for n in ("mid_hip", "hip_l", "hip_r", "neck") if n in m]
+    low = [n for n in ("heel_l", "heel_r", "ankle_l", "ankle_r", "toe_l", "toe_r") if n in m]
+    if not high or not low:
+        return trial
+    d = np.nanmean(m.positions[:, [m.index(n) for n in high]], axis=(0, 1)) - \
+        np.nanmean(m.positions[:, [m.index(n) for n in low]], axis=(0, 1))
+    axis = int(np.nanargmax(np.abs(d)))
+    if axis == 2 and d[2] > 0:
+        return trial
+    up = np.zeros(3)
+    up[axis] = np.sign(d[axis])
+    # rotation taking ``up`` to +z, keeping the first remaining axis as x
+    x = np.zeros(3)
+    x[0 if axis != 0 else 1] = 1.0
+    y = np.cross(up, x)
+    R = np.stack([x, y, up])                     # rows: new x, y, z in old coordinates
+    return trial.replace(motion=m.transform(R, np.zeros(3)))
+
+
 def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
             marker_diameter_m: float | None, measurements: dict[str, float] | None
             ) -> tuple[Angles, str]:
@@ -123,6 +165,8 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
     from gaitscope.gait.parameters import bone_lengths, spatiotemporal
 
+    if not _has_pig_markers(trial):
+        trial = z_up(canonical_joints(trial))
     if cutoff_hz:
         from gaitscope.filters import butterworth
 
