@@ -44,8 +44,9 @@ def main() -> int:
                          np.sqrt(np.nanmean(smooth ** 2)) * 1e3,
                          np.isfinite(raw).mean() * 100, np.nanmedian(r.reprojection_px)))
         a = np.array(rows)
-        print(f"{ncam} cameras, 3 m, {'0.5 m baseline' if ncam == 2 else '90° arc'} "
-              f"(3 walks, {time.perf_counter() - t0:.1f} s): sync error max {a[:, 0].max():.2f} ms; "
+        layout = "0.5 m baseline" if ncam == 2 else "90° arc"
+        print(f"{ncam} cameras, 3 m, {layout} (3 walks, {time.perf_counter() - t0:.1f} s): "
+              f"sync error max {a[:, 0].max():.2f} ms; "
               f"marker RMSE {a[:, 1].mean():.1f} mm raw, {a[:, 2].mean():.1f} mm filtered; "
               f"{a[:, 3].mean():.0f} % of marker-frames seen; reprojection {a[:, 4].mean():.2f} px")
     return 0
