@@ -8,7 +8,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 SCRIPTS = ("io_speed.py", "pig_vs_vicon.py", "events_vs_vicon.py", "analysis_twin.py",
-           "twin.py", "fuzz_long.py")
+           "twin.py", "stereo_twin.py", "triangulation_speed.py", "fuzz_long.py")
 
 if __name__ == "__main__":
     status = 0
