@@ -39,8 +39,7 @@ import numpy as np
 
 from gaitscope.data.angles import Angles
 from gaitscope.data.motion import Motion
-from gaitscope.errors import InvalidInput
-from gaitscope.kinematics.frames import body_frame, floor_from_feet
+from gaitscope.kinematics.frames import body_frame, floor_normal_of
 
 __all__ = ["SEGMENT_POINTS", "feature_names", "segment_vectors", "segment_angles"]
 
@@ -112,14 +111,7 @@ def segment_angles(
         missing.  Invariant to a rigid motion of the input (the floor normal moves
         with it).
     """
-    if floor_normal is None:
-        n, _ = floor_from_feet(motion)
-    else:
-        n = np.asarray(floor_normal, dtype=float)
-        if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) == 0:
-            raise InvalidInput(f"expected a finite non-zero (3,) vector, got {n}",
-                               source="segment_angles", field="floor_normal")
-        n = n / np.linalg.norm(n)
+    n = floor_normal_of(motion, floor_normal, "segment_angles")
     R, _ = body_frame(motion, pelvis_points=pelvis_points,
                       floor_normal=n if level_frame else None)
     axes = {"x": R[:, :, 0], "y": R[:, :, 1], "z": R[:, :, 2], "f": n}

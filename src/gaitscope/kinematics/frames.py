@@ -214,6 +214,19 @@ def floor_from_feet(
     return normal, offset
 
 
+def floor_normal_of(motion: Motion, floor_normal: Sequence[float] | None, owner: str
+                    ) -> np.ndarray:
+    """Unit floor normal ``(3,)``: ``floor_normal`` checked and normalised, or fitted to the
+    feet (:func:`floor_from_feet`) when ``None``."""
+    if floor_normal is None:
+        return floor_from_feet(motion)[0]
+    n = np.asarray(floor_normal, dtype=float)
+    if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) == 0:
+        raise InvalidInput(f"expected a finite non-zero (3,) vector, got {n}",
+                           source=owner, field="floor_normal")
+    return n / np.linalg.norm(n)
+
+
 def _pair(motion: Motion, names: Sequence[str], owner: str) -> tuple[np.ndarray, np.ndarray]:
     if len(names) != 2:
         raise InvalidInput(f"expected (left, right) names, got {tuple(names)}",

@@ -37,7 +37,7 @@ from gaitscope.data.angles import Angles
 from gaitscope.data.motion import Motion
 from gaitscope.errors import InvalidInput
 from gaitscope.kinematics.features import segment_vectors
-from gaitscope.kinematics.frames import body_frame, floor_from_feet
+from gaitscope.kinematics.frames import body_frame, floor_normal_of
 
 __all__ = ["sagittal_angles_seed002", "clinical_sagittal_angles"]
 
@@ -47,13 +47,7 @@ _SIDES = ("l", "r")
 def _sagittal(motion: Motion, floor_normal: Sequence[float] | None, owner: str
               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Body frame ``R (frames, 3, 3)`` and segment vectors ``(frames, 3)``."""
-    if floor_normal is None:
-        n, _ = floor_from_feet(motion)
-    else:
-        n = np.asarray(floor_normal, dtype=float)
-        if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) == 0:
-            raise InvalidInput(f"expected a finite non-zero (3,) vector, got {n}",
-                               source=owner, field="floor_normal")
+    n = floor_normal_of(motion, floor_normal, owner)
     R, _ = body_frame(motion, floor_normal=n)
     return R, segment_vectors(motion)
 

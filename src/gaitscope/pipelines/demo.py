@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitscope import io
-from gaitscope.data import Events, Motion, Trial
+from gaitscope.data import Motion, Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import atomic_path
 
@@ -37,14 +37,6 @@ def _max_error_m(a: Motion, b: Motion) -> float:
     if a.names != b.names or a.positions.shape != b.positions.shape:
         raise InvalidInput("round trip changed the point set", source="demo")
     return float(np.nanmax(np.abs(a.positions - b.positions)))
-
-
-def _stride_lengths_m(motion: Motion, events: Events, side: str) -> np.ndarray:
-    """Heel displacement along the walk between successive heel strikes of one side."""
-    hs = events.times(side=side, kind="heel_strike")
-    heel = motion[f"heel_{side.lower()}"]
-    x = np.array([heel[motion.frame_at(t), :2] for t in hs])
-    return np.linalg.norm(np.diff(x, axis=0), axis=1)
 
 
 def truth_body(trial: Trial):
