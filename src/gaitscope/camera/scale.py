@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gaitscope.data import CameraRig
-from gaitscope.data._validate import positive_finite
+from gaitscope.data._validate import positive_finite, rigid_pose
 from gaitscope.errors import InvalidInput
 
 __all__ = ["RodScale", "world_from_rod", "scale_rig", "transform_rig"]
@@ -243,12 +243,5 @@ def transform_rig(rig: CameraRig, R: np.ndarray, t: np.ndarray) -> CameraRig:
     if not isinstance(rig, CameraRig):
         raise InvalidInput(f"expected CameraRig, got {type(rig).__name__}", source=owner,
                            field="rig")
-    R = np.asarray(R, dtype=float)
-    t = np.asarray(t, dtype=float).reshape(-1)
-    if R.shape != (3, 3) or not np.isfinite(R).all() \
-            or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
-        raise InvalidInput("expected a proper (3, 3) rotation", source=owner, field="R")
-    if t.shape != (3,) or not np.isfinite(t).all():
-        raise InvalidInput(f"expected 3 finite numbers, got {t.tolist()}", source=owner,
-                           field="t")
+    R, t = rigid_pose(R, t, owner, atol=1e-9)
     return CameraRig(tuple(c.with_pose(c.R @ R.T, c.t - c.R @ R.T @ t) for c in rig))

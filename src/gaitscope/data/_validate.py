@@ -140,3 +140,18 @@ class ReadOnlyDict(dict):
 
     def __repr__(self) -> str:
         return f"ReadOnlyDict({dict.__repr__(self)})"
+
+
+def rigid_pose(R: object, t: object, owner: str, *, atol: float = 1e-6
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``(R (3, 3), t (3,))`` as float arrays, checked: ``R`` a proper rotation (R Rᵀ = I
+    within ``atol``, det = +1), ``t`` three finite numbers."""
+    R = np.asarray(R, dtype=float)
+    t = np.asarray(t, dtype=float).reshape(-1)
+    if R.shape != (3, 3) or not np.isfinite(R).all() \
+            or not np.allclose(R @ R.T, np.eye(3), atol=atol) or np.linalg.det(R) < 0:
+        raise InvalidInput("must be a proper rotation matrix (3, 3)", source=owner, field="R")
+    if t.shape != (3,) or not np.isfinite(t).all():
+        raise InvalidInput(f"expected 3 finite numbers, got {t.tolist()}", source=owner,
+                           field="t")
+    return R, t

@@ -30,6 +30,7 @@ import cv2
 import numpy as np
 
 from gaitscope.data import Camera
+from gaitscope.data._validate import rigid_pose
 from gaitscope.errors import InvalidInput
 
 __all__ = [
@@ -353,15 +354,7 @@ def _generator(rng: object) -> np.random.Generator:
 
 
 def _pose(R: object, t: object) -> tuple[np.ndarray, np.ndarray]:
-    R = np.asarray(R, dtype=float)
-    t = np.asarray(t, dtype=float).reshape(-1)
-    if R.shape != (3, 3) or not np.isfinite(R).all() \
-            or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
-        raise InvalidInput("must be a proper rotation matrix (3, 3)", source=_SOURCE, field="R")
-    if t.shape != (3,) or not np.isfinite(t).all():
-        raise InvalidInput(f"expected 3 finite numbers, got {t.tolist()}", source=_SOURCE,
-                           field="t")
-    return R, t
+    return rigid_pose(R, t, _SOURCE)
 
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
