@@ -182,6 +182,180 @@ def analyze(
         console.print(f"  {f}")
 
 
+def _pair(text: str, option: str) -> tuple[int, int]:
+    """``"9x6"`` → ``(9, 6)``."""
+    from gaitscope.errors import InvalidInput
+
+    try:
+        a, b = (int(v) for v in text.lower().replace("×", "x").split("x"))
+    except ValueError:
+        raise InvalidInput(f"expected COLUMNSxROWS, got {text!r}", source=option,
+                           field=option) from None
+    return a, b
+
+
+def _floats(text: str, option: str) -> list[float]:
+    from gaitscope.errors import InvalidInput
+
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InvalidInput(f"expected comma-separated numbers, got {text!r}", source=option,
+                           field=option) from None
+
+
+@app.command()
+def calibrate(
+    folder: Annotated[Path, typer.Argument(help="Calibration folder: intrinsic/<camera>/ "
+                                           "(images, or intrinsic/<camera>.mp4), "
+                                           "extrinsic/<camera>/ (synchronised board views, "
+                                           "same file name = same moment), optional "
+                                           "rod/<camera>.png.")],
+    out: Annotated[Path, typer.Option(help="Calibration TOML to write (Pose2Sim/anipose "
+                                           "layout); the report goes beside it.")]
+    = Path("calibration.toml"),
+    board: Annotated[str, typer.Option(help="checkerboard or charuco.")] = "checkerboard",
+    inner_corners: Annotated[str, typer.Option(help="Inner corners, COLUMNSxROWS.")] = "9x6",
+    square_mm: Annotated[float, typer.Option(help="Side of a board square, mm.")] = 60.0,
+    rod_mm: Annotated[str, typer.Option(help="Rod marker positions from its first, mm.")]
+    = "0,250,500,750,1000",
+    scale: Annotated[str, typer.Option(help="Metric scale from the 'board' (the rod is a "
+                                            "check) or the 'rod'.")] = "board",
+    report: Annotated[Path | None, typer.Option(help="Report JSON (default: "
+                                                     "<out>_report.json).")] = None,
+) -> None:
+    """Calibrate a camera rig: intrinsics, extrinsics (bundle-adjusted), rod world frame."""
+    from gaitscope.pipelines.calibrate import (
+        calibrate_folder,
+        calibration_summary,
+        write_calibration,
+    )
+
+    spacing = [v / 1000.0 for v in _floats(rod_mm, "--rod-mm")]
+    with console.status("calibrating…"):
+        result = calibrate_folder(folder, board=board,
+                                  inner_corners=_pair(inner_corners, "--inner-corners"),
+                                  square_m=square_mm / 1000.0, rod_spacing_m=spacing,
+                                  scale=scale)
+        files = write_calibration(result, out, report)
+    summary = calibration_summary(result)
+    table = Table(title=f"{folder} — {len(result.rig)} camera(s)", title_justify="left")
+    for col in ("camera", "views", "rejected", "RMS px", "fx ± px", "coverage", "position m"):
+        table.add_column(col, justify="left" if col == "camera" else "right")
+    for name, rep in summary["cameras"].items():
+        fx = rep["parameters"]["fx"]
+        table.add_row(name, str(rep["views_used"]), str(len(rep["rejected_views"])),
+                      f"{rep['rms_px']:.3f}", f"{fx:.1f} ± {rep['uncertainty']['fx']:.1f}",
+                      f"{100 * rep['coverage']:.0f} %",
+                      ", ".join(f"{v:.3f}" for v in rep["position_m"]))
+    console.print(table)
+    if "extrinsic" in summary:
+        ex = summary["extrinsic"]
+        console.print(f"extrinsics: {ex['rms_px']:.3f} px RMS after bundle adjustment "
+                      f"({ex['initial_rms_px']:.3f} px before); shared views "
+                      + ", ".join(f"{k} {v}" for k, v in ex["shared_views"].items()))
+    if "rod" in summary:
+        rod = summary["rod"]
+        console.print(f"rod: world frame at its first marker; its length agrees with the "
+                      f"board to {100 * abs(1 / rod['scale_ratio'] - 1):.2f} % "
+                      f"(residual {rod['residual_rms_mm']:.2f} mm RMS)")
+    for w in summary["warnings"]:
+        console.print(f"[yellow]warning:[/] {w}")
+    console.print("files written:")
+    for f in files:
+        console.print(f"  {f}")
+
+
+@app.command()
+def mocap(
+    calibration: Annotated[Path, typer.Option(help="The rig's calibration TOML (from "
+                                                   "gaitscope calibrate).")],
+    tracks: Annotated[Path | None, typer.Option(
+        help="2D tracks of every camera: a gaitscope track file (.npz).")] = None,
+    keypoints: Annotated[list[Path] | None, typer.Option(
+        "--keypoints", help="An OpenPose JSON folder per camera, in the calibration's "
+                            "camera order (repeat the option).")] = None,
+    rate_hz: Annotated[float | None, typer.Option(
+        help="Frame rate of OpenPose JSON (which stores none).")] = None,
+    drop: Annotated[Path | None, typer.Option(
+        help="The dropped object's 2D tracks (.npz): synchronises the cameras and levels "
+             "the floor with gravity.")] = None,
+    offsets_ms: Annotated[str | None, typer.Option(
+        help="Known camera start offsets, ms, comma-separated (instead of --drop).")] = None,
+    subject: Annotated[Path | None, typer.Option(
+        help="A C3D holding the subject's measurements (e.g. the static trial).")] = None,
+    measure: Annotated[list[str] | None, typer.Option(
+        "--measure", help="A subject measurement in mm, e.g. --measure leg_length_l=940.")]
+    = None,
+    cutoff_hz: Annotated[float, typer.Option(help="Low-pass before the analysis, Hz.")] = 6.0,
+    out: Annotated[Path, typer.Option(help="Folder for the 3D trial and its analysis.")]
+    = Path("mocap"),
+) -> None:
+    """Reconstruct 3D trajectories from 2D tracks and a calibration, then analyse the walk."""
+    from gaitscope import io
+    from gaitscope.errors import InvalidInput
+    from gaitscope.pipelines.mocap import run_mocap, write_mocap
+
+    if (tracks is None) == (not keypoints):
+        raise InvalidInput("give either --tracks or --keypoints (one folder per camera)",
+                           source="mocap", field="tracks")
+    rig = io.read(calibration)
+    if type(rig).__name__ != "CameraRig":
+        raise InvalidInput(f"holds a {type(rig).__name__}, not a calibration",
+                           source=calibration, field="calibration")
+    if tracks is not None:
+        source = str(tracks)
+        kp = io.read(tracks)
+    else:
+        from gaitscope.io.openpose import read_openpose
+
+        if rate_hz is None:
+            raise InvalidInput("OpenPose JSON stores no frame rate; give --rate-hz",
+                               source="mocap", field="rate_hz")
+        source = ", ".join(str(k) for k in keypoints)
+        import dataclasses
+
+        kp = read_openpose(list(keypoints), rate_hz=rate_hz)
+        if kp.n_cameras == len(rig):               # folders are in the rig's camera order
+            kp = dataclasses.replace(kp, camera_names=rig.names)
+    if type(kp).__name__ != "Keypoints2D":
+        raise InvalidInput(f"holds a {type(kp).__name__}, not 2D tracks", source=source,
+                           field="tracks")
+    drop_kp = io.read(drop) if drop is not None else None
+    offsets = None if offsets_ms is None else \
+        [v / 1000.0 for v in _floats(offsets_ms, "--offsets-ms")]
+    subj = None
+    if subject is not None:
+        subj = io.read(subject)
+        subj = getattr(subj, "subject", None)
+        if subj is None:
+            raise InvalidInput("holds no subject measurements", source=subject,
+                               field="PROCESSING")
+    with console.status("reconstructing and analysing…"):
+        result = run_mocap(kp, rig, drop=drop_kp, offsets_s=offsets, subject=subj,
+                           measurements=_measurements(measure or []) or None,
+                           cutoff_hz=cutoff_hz, source=source)
+        files = write_mocap(result, out)
+    q = result.quality
+    console.print(f"{len(rig)} cameras, offsets "
+                  + ", ".join(f"{v:.1f}" for v in q["offsets_ms"]) + " ms; reprojection "
+                  f"median {q['reprojection_px_median']:.2f} px, 95 % "
+                  f"{q['reprojection_px_p95']:.2f} px")
+    if q["gravity_m_s2"] is not None:
+        console.print(f"dropped object: g = {q['gravity_m_s2']:.2f} m/s² (scale check), "
+                      f"floor levelled by {q['levelled_by_deg']:.2f}°")
+    cov = q["coverage_pct"]
+    console.print(f"{len(cov)} points, seen {min(cov.values()):.0f}–{max(cov.values()):.0f} % "
+                  "of frames")
+    a = result.analysis
+    p = a.parameters
+    console.print(f"{a.model} angles; speed {p.speed_m_s:.3f} m/s, cadence "
+                  f"{p.cadence_steps_min:.1f} steps/min, {len(a.trial.events)} events")
+    console.print("files written:")
+    for f in files:
+        console.print(f"  {f}")
+
+
 @app.command()
 def simulate(
     scene: Annotated[str, typer.Option(help="stereo (seed 002), rgbd (seed 001), walkway "
@@ -214,7 +388,7 @@ def simulate(
                 progress.advance(task)
         console.print(f"wrote {total} trials (C3D: markers, true angles, events) to {out}")
         return
-    options = {"calibration_views": 10} if scene == "stereo" else {}
+    options = {"calibration_views": 12, "extrinsic_views": 10} if scene == "stereo" else {}
     with console.status(f"rendering the {scene} scene…"):
         result = make_scene(scene, seed=seed, pattern=pattern, **options)
         files = write_scene(result, out)

@@ -26,7 +26,7 @@ def test_stereo_scene_writes_files_that_read_back(stereo, tmp_path):
     point = np.array([[2.0, 0.0, 0.9]])
     np.testing.assert_allclose(rig.project(point), stereo.sensors["rig"].project(point),
                                atol=1e-6)
-    board = np.load(tmp_path / "checkerboard" / "cam0" / "truth.npz")
+    board = np.load(tmp_path / "calibration" / "intrinsic" / "cam0" / "truth.npz")
     assert board["corners_px"].shape == (2, 54, 2)
     view = np.load(tmp_path / "markers.npz")
     np.testing.assert_array_equal(view["xy"], stereo.sensors["markers"].keypoints.xy)

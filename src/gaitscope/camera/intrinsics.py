@@ -240,6 +240,24 @@ class IntrinsicCalibration:
             detections.append(detect(gray))
         return self._select(detections, int(n), size)
 
+    def find_board(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The board in one image, or None where it is not found.
+
+        Parameters
+        ----------
+        image
+            Grey ``(H, W)`` or BGR ``(H, W, 3)`` ``uint8``.
+
+        Returns
+        -------
+        tuple or None
+            ``(corners_px (n, 2), board_points_m (n, 3))``: a checkerboard's
+            ``columns · rows`` corners row-major, or the ChArUco corners found.
+        """
+        self._check()
+        d = self._detector()(_gray(image, "find_board", 0))
+        return None if d.corners_px is None else (d.corners_px, d.object_m)
+
     # -- detection -----------------------------------------------------------------
     def _check(self) -> None:
         if self.board not in ("checkerboard", "charuco"):

@@ -48,12 +48,14 @@ FORMATS: dict[str, Format] = {
     "video": Format("video", "video", "video_info", None, "VideoInfo"),
     "openpose": Format("OpenPose JSON folder", "openpose", "read_openpose", "write_openpose",
                        "Keypoints2D"),
+    "tracks": Format("gaitscope 2D tracks", "tracks", "read_tracks", "write_tracks",
+                     "Keypoints2D"),
 }
 
 _SUFFIXES = {
     ".c3d": "c3d", ".trc": "trc", ".mot": "mot", ".sto": "mot", ".toml": "toml",
     ".mat": "bouguet", ".m": "bouguet", ".asf": "pressure", ".png": "depth",
-    ".avi": "video", ".mp4": "video", ".mov": "video", ".mkv": "video",
+    ".avi": "video", ".mp4": "video", ".mov": "video", ".mkv": "video", ".npz": "tracks",
 }
 
 

@@ -6,6 +6,8 @@ import contextlib
 import os
 import struct
 import tempfile
+import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -15,7 +17,8 @@ __all__ = ["reading", "atomic_path", "atomic_dir", "existing_file", "length_scal
 
 # Exceptions a parser may raise on malformed bytes; all become InvalidInput.
 _PARSE_ERRORS = (ValueError, KeyError, IndexError, TypeError, UnicodeError, struct.error,
-                 OverflowError, RuntimeError, EOFError, AttributeError, OSError, MemoryError)
+                 OverflowError, RuntimeError, EOFError, AttributeError, OSError, MemoryError,
+                 zipfile.BadZipFile, zlib.error)
 
 _LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "km": 1e3,
                  "in": 0.0254, "inch": 0.0254, "inches": 0.0254, "ft": 0.3048}

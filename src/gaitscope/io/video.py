@@ -21,8 +21,8 @@ import numpy as np
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import atomic_dir, atomic_path, existing_file
 
-__all__ = ["VideoInfo", "video_info", "iter_frames", "read_frames", "write_video",
-           "write_image_sequence", "IMAGE_SUFFIXES"]
+__all__ = ["VideoInfo", "video_info", "iter_frames", "read_frames", "read_image",
+           "write_video", "write_image_sequence", "IMAGE_SUFFIXES"]
 
 #: Suffixes recognised as images in a folder source.
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm")
@@ -70,6 +70,15 @@ def _read_image(path: Path, gray: bool) -> np.ndarray:
     if img is None:
         raise InvalidInput("not a readable image (OpenCV could not decode it)", source=path)
     return img
+
+
+def read_image(path: str | os.PathLike[str], *, gray: bool = False) -> np.ndarray:
+    """One image file as ``(H, W, 3)`` BGR (or ``(H, W)`` grey) ``uint8``.
+
+    Raises :class:`~gaitscope.errors.InvalidInput` naming the file when it is missing
+    or cannot be decoded.
+    """
+    return _read_image(existing_file(path, what="image"), gray)
 
 
 def _open_capture(path: Path) -> cv2.VideoCapture:

@@ -25,6 +25,11 @@ else 0 (thigh against the vertical); knee flexion = ``incl(thigh) − incl(shank
 ankle dorsiflexion = ``pitch(foot) − incl(shank)`` (shank–foot angle minus its 90°
 neutral).  Joint centres cannot show the pelvis' tilt: with the vertical reference
 the hip angle is off by the tilt (about 11° on the twin).
+
+:func:`one_side_sagittal_angles` is seed 002's own set-up: cameras on one side see one
+leg.  Without the far hip there is no hip axis, so the sagittal plane is the vertical
+plane of the walk's progression (the horizontal mean velocity of the visible points
+over the trial: a straight walk), and the same clinical definitions are applied in it.
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ from gaitscope.errors import InvalidInput
 from gaitscope.kinematics.features import segment_vectors
 from gaitscope.kinematics.frames import body_frame, floor_normal_of
 
-__all__ = ["sagittal_angles_seed002", "clinical_sagittal_angles"]
+__all__ = ["sagittal_angles_seed002", "clinical_sagittal_angles", "one_side_sagittal_angles"]
 
 _SIDES = ("l", "r")
 
@@ -151,5 +156,67 @@ def clinical_sagittal_angles(
         foot = _pitch(seg[f"foot_{s}"], R)
         names += [f"hip_flexion_{s}", f"knee_flexion_{s}", f"ankle_dorsiflexion_{s}"]
         cols += [thigh + ref, _wrap(thigh - shank), _wrap(foot - shank)]
+    return Angles(np.degrees(np.column_stack(cols)), tuple(names), motion.rate_hz,
+                  t0_s=motion.t0_s)
+
+
+def _progression_frame(motion: Motion, up: np.ndarray, owner: str) -> np.ndarray:
+    """``(3, 3)`` columns (right, down, forward) of a straight walk along the floor."""
+    pos = motion.positions
+    if motion.n_frames < 3:
+        raise InvalidInput("need at least 3 frames to find the walking direction",
+                           source=owner, field="motion")
+    vel = np.gradient(pos, axis=0)
+    with np.errstate(invalid="ignore"):
+        v = np.nanmean(vel.reshape(-1, 3)[np.isfinite(vel.reshape(-1, 3)).all(axis=1)], axis=0)
+    forward = v - (v @ up) * up
+    if not np.isfinite(forward).all() or np.linalg.norm(forward) < 1e-9:
+        raise InvalidInput("the points do not progress along the floor", source=owner,
+                           field="motion")
+    forward /= np.linalg.norm(forward)
+    down = -up
+    return np.column_stack([np.cross(down, forward), down, forward])
+
+
+def one_side_sagittal_angles(motion: Motion, *, up: Sequence[float] = (0.0, 0.0, 1.0),
+                             sides: Sequence[str] = ("l", "r")) -> Angles:
+    """Clinical sagittal angles of the legs a one-sided camera set-up sees (seed 002).
+
+    Each side needs ``hip_*``, ``knee_*``, ``ankle_*``, ``heel_*`` and ``toe_*``
+    (joint centres, or lateral markers over them: the sagittal projection is the
+    same); a side without them is NaN.  Angles are measured in the vertical plane of
+    the progression (module docstring): hip flexion is the thigh's inclination from
+    the vertical (no pelvis), knee and ankle as :func:`clinical_sagittal_angles`.
+
+    Parameters
+    ----------
+    motion
+        ``(frames, points, 3)`` metres.
+    up
+        Vertical ``(3,)`` of ``motion``'s frame.
+    sides
+        Sides to compute.
+
+    Returns
+    -------
+    Angles
+        ``(frames, 6)`` degrees: ``hip_flexion_{l,r}``, ``knee_flexion_{l,r}``,
+        ``ankle_dorsiflexion_{l,r}``.
+    """
+    owner = "one_side_sagittal_angles"
+    u = floor_normal_of(motion, up, owner)
+    R = np.broadcast_to(_progression_frame(motion, u, owner), (motion.n_frames, 3, 3))
+    nan = np.full(motion.n_frames, np.nan)
+    names, cols = [], []
+    for s in _SIDES:
+        need = [f"{j}_{s}" for j in ("hip", "knee", "ankle", "heel", "toe")]
+        names += [f"hip_flexion_{s}", f"knee_flexion_{s}", f"ankle_dorsiflexion_{s}"]
+        if s not in sides or not all(n in motion for n in need):
+            cols += [nan, nan, nan]
+            continue
+        hip, knee, ankle, heel, toe = (motion[n] for n in need)
+        thigh, shank = _incl(knee - hip, R), _incl(ankle - knee, R)
+        foot = _pitch(toe - heel, R)
+        cols += [thigh, _wrap(thigh - shank), _wrap(foot - shank)]
     return Angles(np.degrees(np.column_stack(cols)), tuple(names), motion.rate_hz,
                   t0_s=motion.t0_s)

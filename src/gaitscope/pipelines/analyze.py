@@ -67,10 +67,21 @@ class Analysis:
 
 
 def _has_pig_markers(trial: Trial) -> bool:
+    """The Plug-in-Gait markers are there, and seen together in some frame."""
     from gaitscope.skeleton import pig_label
 
-    labels = {pig_label(n) for n in trial.motion.names}
-    return all(m in labels for m in PIG_MARKERS_NEEDED)
+    m = trial.motion
+    index = {pig_label(n): i for i, n in enumerate(m.names)}
+    if not all(k in index for k in PIG_MARKERS_NEEDED):
+        return False
+    cols = [index[k] for k in PIG_MARKERS_NEEDED]
+    return bool(np.isfinite(m.positions[:, cols]).all(axis=(1, 2)).any())
+
+
+def _both_hips(motion) -> bool:
+    return all(n in motion and np.isfinite(motion[n]).all(axis=1).any()
+               for n in ("hip_l", "hip_r")) and bool(
+        np.isfinite(motion["hip_l"] + motion["hip_r"]).all(axis=1).any())
 
 
 def canonical_joints(trial: Trial) -> Trial:
@@ -130,8 +141,10 @@ def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
         if static is not None:
             model.calibrate(static)
         return model.angles(trial), "plug-in-gait"
-    from gaitscope.kinematics.sagittal import clinical_sagittal_angles
+    from gaitscope.kinematics.sagittal import clinical_sagittal_angles, one_side_sagittal_angles
 
+    if not _both_hips(trial.motion):          # one-sided cameras (seed 002): one leg seen
+        return one_side_sagittal_angles(trial.motion), "one-side-sagittal"
     return clinical_sagittal_angles(trial.motion), "joint-centres"
 
 
@@ -200,7 +213,10 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
         for var in GPS_VARIABLES:
             name = var + suffix
             if name in angles.names and len(cyc):
-                variables[name] = cyc[:, :, angles.index(name)]
+                values = cyc[:, :, angles.index(name)]
+                whole = np.isfinite(values).all(axis=1)      # cycles seen throughout
+                if whole.any():
+                    variables[name] = values[whole]
         if variables:
             out.gps[side] = gait_profile_score(variables)
     out.parameters = spatiotemporal(out.trial, events=events)

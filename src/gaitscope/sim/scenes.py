@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitscope.data import Trial
+from gaitscope.data import Motion, Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.sim.anthropometry import random_body
 from gaitscope.sim.patterns import PATTERNS, random_style
@@ -68,7 +68,8 @@ def _subject_trial(rng: np.random.Generator, pattern: str, *, duration_s: float,
 def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
                duration_s: float = 4.0, rate_hz: float = 50.0, noise_px: float = 0.3,
                drop_rate: float = 0.01, images: bool = False,
-               calibration_views: int = 0) -> Scene:
+               calibration_views: int = 0, extrinsic_views: int = 0,
+               board_square_m: float = 0.06) -> Scene:
     """Seed 002's two-webcam marker lab (§4.1, §5.1).
 
     The subject walks along +x past the cameras (x from 0 to about 5 m); the cameras
@@ -81,7 +82,11 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
         ``sensors``: ``rig`` (CameraRig), ``markers`` (TrialView: marker pixels on each
         camera's clock + truth), ``rod`` (RodView), ``drop`` (DropView), and with
         ``images`` the rendered marker images of the first camera (``marker_images``),
-        and ``checkerboard`` ``{camera name: [BoardView(image, corners_px, R, t), …]}``.
+        ``checkerboard`` ``{camera name: [BoardView(image, corners_px, R, t), …]}``
+        (``calibration_views`` per camera, for intrinsics) and ``extrinsic``
+        (``extrinsic_views`` SharedBoardViews: one board placement imaged by all cameras
+        at once).  With ``extrinsic_views`` the rod view also holds one image per camera.
+        Both boards are 9 × 6 inner corners of ``board_square_m``.
     """
     from gaitscope.sim import cameras
 
@@ -100,11 +105,24 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
         from gaitscope.sim.targets import checkerboard_views
 
         sensors["checkerboard"] = {cam.name: checkerboard_views(cam, n_views=calibration_views,
+                                                                square_m=board_square_m,
                                                                 rng=rng) for cam in rig}
     if images:
         frames = np.arange(0, trial.motion.n_frames, max(1, int(100 // rate_hz)))
         sensors["marker_images"] = cameras.render_marker_images(trial.motion, rig[0], frames,
                                                                 rng=rng)
+    if extrinsic_views:
+        import dataclasses
+
+        from gaitscope.sim.targets import shared_board_views
+
+        sensors["extrinsic"] = shared_board_views(rig, square_m=board_square_m,
+                                                  n_views=extrinsic_views, rng=rng)
+        pole = Motion(rod.points_m[None], tuple(f"rod_{i}" for i in range(len(rod.points_m))),
+                      1.0)
+        pictures = tuple(cameras.render_marker_images(pole, cam, [0], occlusion=False,
+                                                      rng=rng)[0][0] for cam in rig)
+        sensors["rod"] = dataclasses.replace(rod, images=pictures)
     return Scene("stereo", trial, sensors)
 
 
@@ -206,16 +224,17 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
     s = scene.sensors
     if "rig" in s:
         put("calibration.toml", s["rig"])
+    from gaitscope.io.tracks import write_tracks
+
     if "markers" in s:
         view = s["markers"]
-        _npz(out / "markers.npz", xy=view.keypoints.xy, truth_xy=view.truth_xy,
-             times_s=view.times_s, offsets_s=view.offsets_s,
-             names=np.array(view.keypoints.names))
+        write_tracks(out / "markers.npz", view.keypoints, truth_xy=view.truth_xy,
+                     times_s=view.times_s, offsets_s=view.offsets_s)
         files.append(out / "markers.npz")
     if "drop" in s:
         d = s["drop"]
-        _npz(out / "drop.npz", xy=d.keypoints.xy, truth_xy=d.truth_xy, offsets_s=d.offsets_s,
-             release_s=np.array(d.release_s))
+        write_tracks(out / "drop.npz", d.keypoints, truth_xy=d.truth_xy,
+                     offsets_s=d.offsets_s, release_s=np.array(d.release_s))
         files.append(out / "drop.npz")
     if "rod" in s:
         r = s["rod"]
@@ -231,13 +250,32 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
         files += [folder, out / "marker_images_truth.npz"]
     if "checkerboard" in s:
         for name, views in s["checkerboard"].items():
-            folder = out / "checkerboard" / name
+            folder = out / "calibration" / "intrinsic" / name
             folder.mkdir(parents=True, exist_ok=True)
             for k, view in enumerate(views):
                 cv2.imwrite(str(folder / f"{k:03d}.png"), view.image)
             _npz(folder / "truth.npz", corners_px=np.stack([v.corners_px for v in views]),
                  R=np.stack([v.R for v in views]), t=np.stack([v.t for v in views]))
             files.append(folder)
+    if "extrinsic" in s:
+        rig = s["rig"]
+        for c, cam in enumerate(rig):
+            folder = out / "calibration" / "extrinsic" / cam.name
+            folder.mkdir(parents=True, exist_ok=True)
+            for k, view in enumerate(s["extrinsic"]):
+                if view.images[c] is not None:
+                    cv2.imwrite(str(folder / f"{k:03d}.png"), view.images[c])
+            files.append(folder)
+        _npz(out / "calibration" / "extrinsic" / "truth.npz",
+             corners_px=np.stack([v.corners_px for v in s["extrinsic"]]),
+             R_w=np.stack([v.R_w for v in s["extrinsic"]]),
+             t_w=np.stack([v.t_w for v in s["extrinsic"]]))
+    if "rod" in s and s["rod"].images is not None:
+        folder = out / "calibration" / "rod"
+        folder.mkdir(parents=True, exist_ok=True)
+        for cam, image in zip(s["rig"], s["rod"].images, strict=True):
+            cv2.imwrite(str(folder / f"{cam.name}.png"), image)
+        files.append(folder)
     if "rgbd" in s:
         seq = s["rgbd"]
         from gaitscope.io.depth import write_depth_png

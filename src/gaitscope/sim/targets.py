@@ -36,7 +36,7 @@ from gaitscope.errors import InvalidInput
 __all__ = [
     "BoardTarget", "ViewSettings", "BoardView", "CharucoView", "checkerboard_target",
     "charuco_target", "sample_board_pose", "render_target", "checkerboard_views",
-    "charuco_views",
+    "charuco_views", "SharedBoardView", "shared_board_views",
 ]
 
 _SOURCE = "sim.targets"
@@ -504,3 +504,7 @@ def charuco_views(camera: Camera, *, squares: tuple[int, int] = (7, 5),
     target = charuco_target(squares, square_m, marker_m, dictionary=dictionary)
     return [CharucoView(img, px, target.ids.copy(), R, t)
             for img, px, R, t in _views(camera, target, n_views, rng, settings)]
+
+
+# synchronised views of one board by a whole rig (needs the helpers above)
+from gaitscope.sim._shared_boards import SharedBoardView, shared_board_views  # noqa: E402

@@ -1,0 +1,116 @@
+"""Calibrate a twin rig from rendered board and rod images, then capture a walk with it:
+the calibration, the synchronisation, gravity and the sagittal angles against truth."""
+
+import numpy as np
+import pytest
+
+from gaitscope import io
+from gaitscope.pipelines.calibrate import _canonical, calibrate_folder, write_calibration
+from gaitscope.pipelines.mocap import STANDARD_GRAVITY, run_mocap
+from gaitscope.sim.scenes import stereo_lab, write_scene
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    scene = stereo_lab(seed=5, duration_s=3.0, calibration_views=8, extrinsic_views=8)
+    out = tmp_path_factory.mktemp("stereo")
+    write_scene(scene, out)
+    return scene, out
+
+
+@pytest.fixture(scope="module")
+def calibrated(lab):
+    scene, out = lab
+    return calibrate_folder(out / "calibration")
+
+
+def test_intrinsics_match_the_twin(lab, calibrated):
+    scene, _ = lab
+    for cam, truth in zip(calibrated.rig, scene.sensors["rig"], strict=True):
+        # issue goal: focal length within 0.5 %; reprojection < 0.3 px
+        assert abs(cam.K[0, 0] / truth.K[0, 0] - 1) < 0.005
+        assert abs(cam.K[1, 1] / truth.K[1, 1] - 1) < 0.005
+        assert calibrated.intrinsics[cam.name].rms_px_ < 0.3
+
+
+def test_extrinsics_and_rod_world_frame(lab, calibrated):
+    scene, _ = lab
+    truth = scene.sensors["rig"]
+    assert calibrated.extrinsics.rms_px_ < 0.3
+    baseline = np.linalg.norm(calibrated.rig[1].center - calibrated.rig[0].center)
+    assert baseline == pytest.approx(np.linalg.norm(truth[1].center - truth[0].center), abs=2e-3)
+    rod = calibrated.rod
+    # the rod's markers land on the world x axis at their spacing (origin = marker 0)
+    spacing = scene.sensors["rod"].spacing_m
+    np.testing.assert_allclose(rod["points_m"][:, 0], spacing, atol=2e-3)
+    np.testing.assert_allclose(rod["points_m"][:, 1:], 0.0, atol=2e-3)
+    assert rod["scale_ratio"] == pytest.approx(1.0, abs=0.005)
+    # camera heights above the rod's marker centres (2 cm above the floor): within the
+    # levelling of upright cameras (1° SD tilt at 3 m ≈ 5 cm), checked loosely here
+    rod_z = scene.sensors["rod"].points_m[0, 2]
+    for cam, t in zip(calibrated.rig, truth, strict=True):
+        assert cam.center[2] == pytest.approx(t.center[2] - rod_z, abs=0.15)
+
+
+def test_write_calibration_round_trips(calibrated, tmp_path):
+    files = write_calibration(calibrated, tmp_path / "rig.toml")
+    back = io.read(files[0])
+    X = np.array([[0.5, 0.0, 0.5]])
+    np.testing.assert_allclose(back.project(X), calibrated.rig.project(X), atol=1e-6)
+    assert files[1].name == "rig_report.json" and files[1].stat().st_size > 100
+
+
+def test_canonical_corner_order_undoes_a_180_degree_flip():
+    j, i = np.mgrid[0:6, 0:9]
+    corners = np.stack([100 + 10 * i.ravel(), 50 + 10 * j.ravel()], -1).astype(float)
+    np.testing.assert_array_equal(_canonical(corners[::-1], 9), corners)
+    np.testing.assert_array_equal(_canonical(corners, 9), corners)
+
+
+@pytest.fixture(scope="module")
+def captured(lab, calibrated):
+    scene, out = lab
+    tracks, drop = io.read(out / "markers.npz"), io.read(out / "drop.npz")
+    return run_mocap(tracks, calibrated.rig, drop=drop, subject=scene.trial.subject)
+
+
+def test_mocap_synchronises_and_measures_gravity(lab, captured):
+    scene, _ = lab
+    true = scene.sensors["markers"].offsets_s
+    # issue goal: sync offset error < 2 ms
+    assert np.abs(captured.stereo.offsets_s - (true - true[0])).max() < 2e-3
+    # the drop's free fall in the calibrated (board-scaled) frame: g within 1 %
+    assert np.linalg.norm(captured.gravity_m_s2) == pytest.approx(STANDARD_GRAVITY, rel=0.01)
+    assert captured.quality["reprojection_px_median"] < 0.5
+
+
+def test_mocap_sagittal_angles_against_truth(lab, captured):
+    scene, _ = lab
+    a = captured.analysis
+    assert a.model == "one-side-sagittal"         # cameras on one side see one leg
+    est, truth = a.trial.angles, scene.trial.angles
+    t = est.times_s + scene.sensors["markers"].offsets_s[0]
+    for name in ("knee_flexion_r", "ankle_dorsiflexion_r"):
+        d = est[name] - np.interp(t, truth.times_s, truth[name])
+        assert np.isfinite(d).sum() > 20
+        # issue goal: sagittal angles RMSE < 1° after filtering (offset-free: the
+        # twin's marker-to-joint offsets are not the capture's error); measured ~0.6°
+        assert np.sqrt(np.nanmean((d - np.nanmean(d)) ** 2)) < 1.0
+        assert abs(np.nanmean(d)) < 2.0
+
+
+def test_mocap_refuses_an_empty_camera(lab, calibrated):
+    import dataclasses
+
+    from gaitscope.errors import InvalidInput
+
+    _, out = lab
+    tracks = io.read(out / "markers.npz")
+    xy = np.array(tracks.xy)
+    xy[1] = np.nan
+    empty = dataclasses.replace(tracks, xy=xy, confidence=np.where(np.isnan(xy[..., 0]),
+                                                                   np.nan, 1.0))
+    with pytest.raises(InvalidInput, match="camera 'cam1' has no tracked point"):
+        run_mocap(empty, calibrated.rig, analyze=False)
+    with pytest.raises(InvalidInput, match="2 cameras of tracks but 1"):
+        run_mocap(tracks, type(calibrated.rig)((calibrated.rig[0],)), analyze=False)

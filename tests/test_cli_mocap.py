@@ -1,0 +1,81 @@
+"""The capture commands end to end on the twin: simulate → calibrate → mocap, and their
+one-line errors."""
+
+import json
+
+import numpy as np
+import pytest
+
+from gaitscope import io
+from tests.test_cli import run
+
+
+@pytest.fixture(scope="module")
+def scene_dir(tmp_path_factory):
+    from gaitscope.sim.scenes import stereo_lab, write_scene
+
+    out = tmp_path_factory.mktemp("lab")
+    write_scene(stereo_lab(seed=2, duration_s=3.0, calibration_views=8, extrinsic_views=8),
+                out)
+    return out
+
+
+def test_calibrate_then_mocap(scene_dir, tmp_path, capsys):
+    toml = tmp_path / "rig.toml"
+    code, out, err = run(["calibrate", str(scene_dir / "calibration"), "--out", str(toml)],
+                         capsys)
+    assert code in (0, None), err
+    report = json.loads((tmp_path / "rig_report.json").read_text())
+    truth = io.read(scene_dir / "calibration.toml")
+    for cam in truth:
+        fx = report["cameras"][cam.name]["parameters"]["fx"]
+        assert fx == pytest.approx(cam.K[0, 0], rel=0.005)
+    assert report["extrinsic"]["rms_px"] < 0.3
+    code, out, err = run(["mocap", "--calibration", str(toml),
+                          "--tracks", str(scene_dir / "markers.npz"),
+                          "--drop", str(scene_dir / "drop.npz"),
+                          "--subject", str(scene_dir / "truth.c3d"),
+                          "--out", str(tmp_path / "mocap")], capsys)
+    assert code in (0, None), err
+    assert "g = 9.8" in out
+    back = io.read(tmp_path / "mocap" / "trial.c3d")
+    assert back.motion.n_points == 40
+    quality = json.loads((tmp_path / "mocap" / "reconstruction.json").read_text())
+    offsets = np.load(scene_dir / "markers.npz")["offsets_s"]
+    np.testing.assert_allclose(np.array(quality["offsets_ms"]) / 1000,
+                               offsets - offsets[0], atol=2e-3)
+    assert (tmp_path / "mocap" / "angles.mot").exists()
+
+
+def test_calibrate_errors_are_one_line(scene_dir, tmp_path, capsys):
+    import shutil
+
+    broken = tmp_path / "calib"
+    shutil.copytree(scene_dir / "calibration" / "intrinsic", broken / "intrinsic")
+    code, _, err = run(["calibrate", str(broken), "--out", str(tmp_path / "x.toml")], capsys)
+    assert code == 2 and "no extrinsic/ folder" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.toml").exists()
+    empty = tmp_path / "blank" / "intrinsic" / "cam0"
+    empty.mkdir(parents=True)
+    import cv2
+
+    for k in range(3):
+        cv2.imwrite(str(empty / f"{k}.png"), np.full((120, 160), 128, np.uint8))
+    code, _, err = run(["calibrate", str(tmp_path / "blank")], capsys)
+    assert code == 2 and "no checkerboard" in err
+
+
+def test_mocap_errors_are_one_line(scene_dir, tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"PK\x03\x04 not really a zip")
+    code, _, err = run(["mocap", "--calibration", str(scene_dir / "calibration.toml"),
+                        "--tracks", str(bad)], capsys)
+    assert code == 2 and "bad.npz" in err
+    missing = tmp_path / "missing.npz"
+    np.savez(missing, xy=np.zeros((2, 3, 1, 2)), names=np.array(["a"]))
+    code, _, err = run(["mocap", "--calibration", str(scene_dir / "calibration.toml"),
+                        "--tracks", str(missing)], capsys)
+    assert code == 2 and "rate_hz" in err and "missing" in err
+    code, _, err = run(["mocap", "--calibration", str(scene_dir / "markers.npz"),
+                        "--tracks", str(scene_dir / "markers.npz")], capsys)
+    assert code == 2 and "not a calibration" in err
