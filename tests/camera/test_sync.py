@@ -128,3 +128,30 @@ def test_bad_inputs_name_the_camera(lab):
         resample_to_common(view.keypoints, [0.0], RATE_HZ)
     with pytest.raises(InvalidInput, match="cam1.*offsets_s"):
         resample_to_common(view.keypoints, [0.0, np.nan], RATE_HZ)
+
+
+def test_cubic_resampling_is_exact_for_cubics_and_beats_linear():
+    # a not-a-knot spline reproduces a cubic exactly; linear interpolation errs by up
+    # to h² max|f''| / 8 between samples
+    rate = 50.0
+    t = np.arange(40) / rate
+
+    def f(s):
+        return 300 * s ** 3 - 80 * s ** 2 + 20 * s + 5
+
+    xy = np.zeros((2, 40, 1, 2))
+    xy[0, :, 0, 0] = f(t)
+    xy[1, :, 0, 0] = f(t + 0.37 / rate)              # camera 1 starts 0.37 frame later
+    xy[1, 17:19, 0, :] = np.nan                       # a gap: not bridged
+    kp = Keypoints2D(xy, np.ones((2, 40, 1)), ("p",), rate, ("a", "b"))
+    common = resample_to_common(kp, [0.0, 0.37 / rate], rate)
+    lin = resample_to_common(kp, [0.0, 0.37 / rate], rate, method="linear")
+    s = common.t0_s + np.arange(common.n_frames) / rate
+    err = np.abs(common.xy[1, :, 0, 0] - f(s))
+    ok = np.isfinite(err)
+    assert ok.sum() > 30 and err[ok].max() < 1e-9
+    assert np.isnan(common.xy[1, np.abs(s - 17.5 / rate) < 0.6 / rate, 0, 0]).all()
+    lin_err = np.nanmax(np.abs(lin.xy[1, :, 0, 0] - f(s)))
+    assert lin_err > 1e-3
+    with pytest.raises(InvalidInput, match="cubic"):
+        resample_to_common(kp, [0.0, 0.0], rate, method="spline")

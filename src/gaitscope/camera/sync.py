@@ -377,10 +377,52 @@ def refine_offsets(keypoints: Keypoints2D, rate_hz: float | Sequence[float],
 
 
 # -- one time base -----------------------------------------------------------------------
+def _resample_cubic(values: np.ndarray, times_s: np.ndarray, new_times_s: np.ndarray
+                    ) -> np.ndarray:
+    """Interpolate ``values (n, ...)`` sampled at ``times_s`` onto ``new_times_s`` by cubic
+    splines through each run of valid samples (time axis first).
+
+    Gaps are not bridged: a new time inside a run of at least 4 valid samples gets the
+    run's not-a-knot cubic spline (error of order h⁴ times the fourth derivative,
+    against linear interpolation's h² f''/8); runs of 2–3 samples are interpolated
+    linearly, single samples kept only at their own time; anything else is NaN.
+    Columns sharing a NaN pattern are solved together.
+    """
+    from gaitscope.filters._common import mask_groups, runs
+
+    v = np.asarray(values, dtype=float)
+    t = np.asarray(times_s, dtype=float)
+    tn = np.asarray(new_times_s, dtype=float)
+    flat = v.reshape(v.shape[0], -1)
+    out = np.full((tn.shape[0], flat.shape[1]), np.nan)
+    eps = 1e-9 * (t[-1] - t[0]) if t.shape[0] > 1 else 0.0
+    for cols, mask in mask_groups(np.isfinite(flat)):
+        for a, b in zip(*runs(mask), strict=True):
+            inside = (tn >= t[a] - eps) & (tn <= t[b - 1] + eps)
+            if not inside.any():
+                continue
+            x = np.clip(tn[inside], t[a], t[b - 1])
+            seg = flat[a:b][:, cols]
+            if b - a == 1:
+                out[np.ix_(inside, cols)] = seg[0]
+            elif b - a < 4:
+                out[np.ix_(inside, cols)] = resample_linear(seg, t[a:b], x)
+            else:
+                out[np.ix_(inside, cols)] = CubicSpline(t[a:b], seg)(x)
+    # a new time on a sample keeps that sample exactly (no spline rounding)
+    if t.shape[0]:
+        k = np.clip(np.searchsorted(t, tn), 0, t.shape[0] - 1)
+        k = np.where((k > 0) & (np.abs(t[k - 1] - tn) < np.abs(t[k] - tn)), k - 1, k)
+        on = np.abs(t[k] - tn) <= eps
+        out[on] = np.where(np.isfinite(flat[k[on]]), flat[k[on]], out[on])
+    return out.reshape((tn.shape[0],) + v.shape[1:])
+
+
 def resample_to_common(keypoints: Keypoints2D, offsets_s: Sequence[float] | np.ndarray,
                        rate_hz: float | Sequence[float], *,
-                       target_rate_hz: float | None = None) -> Keypoints2D:
-    """Put every camera on camera 0's clock by linear interpolation (NaN not bridged).
+                       target_rate_hz: float | None = None, method: str = "cubic"
+                       ) -> Keypoints2D:
+    """Put every camera on camera 0's clock by interpolation (NaN not bridged).
 
     The common samples are at ``t0_s + j / target_rate_hz`` on camera 0's clock (so
     camera 0's own frames are kept exactly when the rate is unchanged), spanning from the
@@ -397,6 +439,12 @@ def resample_to_common(keypoints: Keypoints2D, offsets_s: Sequence[float] | np.n
         Frame rate, one for all cameras or one per camera; must match ``keypoints``.
     target_rate_hz
         Rate of the common time base; default ``rate_hz``.
+    method
+        ``"cubic"``: splines through each run of valid samples (runs of 2–3 samples
+        linearly); ``"linear"``.  At 50 Hz, linear interpolation of a foot marker's
+        track errs by up to ~1 px around heel strike and toe off (``h² f''/8``), which
+        a narrow stereo baseline turns into centimetres of depth; cubic splines remove
+        nearly all of it (``bench/stereo_twin.py``).  Confidences are always linear.
 
     Returns
     -------
@@ -418,8 +466,11 @@ def resample_to_common(keypoints: Keypoints2D, offsets_s: Sequence[float] | np.n
     j0 = int(np.ceil((start - kp.t0_s) * target - 1e-9))
     j1 = int(np.floor((stop - kp.t0_s) * target + 1e-9))
     common = kp.t0_s + np.arange(j0, j1 + 1) / target
-    xy = np.stack([resample_linear(kp.xy[c], local + off[c], common)
-                   for c in range(kp.n_cameras)])
+    if method not in ("cubic", "linear"):
+        raise InvalidInput(f"expected 'cubic' or 'linear', got {method!r}", source=owner,
+                           field="method")
+    interp = _resample_cubic if method == "cubic" else resample_linear
+    xy = np.stack([interp(kp.xy[c], local + off[c], common) for c in range(kp.n_cameras)])
     conf = np.stack([resample_linear(kp.confidence[c], local + off[c], common)
                      for c in range(kp.n_cameras)])
     return Keypoints2D(xy, conf, kp.names, target, kp.camera_names, float(common[0]))

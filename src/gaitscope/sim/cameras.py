@@ -212,6 +212,28 @@ def stereo_rig(*, n_cameras: int = 2, baseline_m: float = 0.5, distance_m: float
 
 
 # -- whole trials ----------------------------------------------------------------------
+def smooth_at(motion: Motion, times_s: np.ndarray) -> np.ndarray:
+    """The twin's positions ``(len(times_s), points, 3)`` at any times, by cubic splines.
+
+    The walk is smooth, so a spline through its samples is the truth between them too;
+    linear interpolation of a 100 Hz walk would put kinks of up to ~1 mm into the
+    cameras' view that no reconstruction could follow.  Times outside the motion are NaN.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t = np.asarray(times_s, dtype=float)
+    out = np.full((t.size,) + motion.positions.shape[1:], np.nan)
+    src = motion.times_s
+    inside = (t >= src[0] - 1e-9) & (t <= src[-1] + 1e-9)
+    pos = motion.positions
+    ok = np.isfinite(pos).all(axis=(1, 2))
+    if inside.any() and ok.all() and len(src) >= 4:
+        out[inside] = CubicSpline(src, pos, axis=0)(np.clip(t[inside], src[0], src[-1]))
+    elif inside.any():
+        out[inside] = resample_linear(pos, src, t[inside], axis=0)
+    return out
+
+
 def render_trial(trial: Trial, rig: CameraRig, *, rate_hz: float = 50.0,
                  start_offsets_s: Sequence[float] | None = None, max_offset_s: float = 0.5,
                  duration_s: float | None = None, noise_px: float = 0.3,
@@ -221,8 +243,8 @@ def render_trial(trial: Trial, rig: CameraRig, *, rate_hz: float = 50.0,
 
     Camera ``c`` starts ``offsets_s[c]`` after the trial's first sample: its frame ``k``
     shows the scene at ``motion.t0_s + offsets_s[c] + k / rate_hz``.  The motion is
-    linearly resampled at those times (NaN outside the recording) and rendered by
-    :func:`project_markers`.
+    evaluated at those times by cubic splines (:func:`smooth_at`; NaN outside the
+    recording) and rendered by :func:`project_markers`.
 
     Parameters
     ----------
@@ -265,7 +287,7 @@ def render_trial(trial: Trial, rig: CameraRig, *, rate_hz: float = 50.0,
         height = trial.subject.height_m
     views = []
     for cam, t in zip(rig, times, strict=True):
-        pos = resample_linear(motion.positions, motion.times_s, t, axis=0)
+        pos = smooth_at(motion, t)
         views.append(project_markers(Motion(pos, motion.names, rate, motion.frame, float(t[0])),
                                      CameraRig((cam,)), noise_px=noise_px, occlusion=occlusion,
                                      drop_rate=drop_rate, rng=g, height_m=height))
