@@ -9,9 +9,12 @@ is part of the data model; this stage computes and uses it (seed 002):
   views, bundle-adjusted;
 - :mod:`~gaitscope.camera.sync`: the dropped-object event and sub-frame refinement;
 - :mod:`~gaitscope.camera.scale`: metric scale and world frame from the marked rod;
-- :mod:`~gaitscope.camera.triangulate`: N-camera DLT with outlier rejection.
+- :mod:`~gaitscope.camera.triangulate`: N-camera DLT with outlier rejection;
+- :mod:`~gaitscope.camera.associate`: several people matched across cameras and
+  followed over time (markerless capture).
 """
 
+from gaitscope.camera.associate import PersonAssociator, merge_detections
 from gaitscope.camera.extrinsics import ExtrinsicCalibration
 from gaitscope.camera.intrinsics import IntrinsicCalibration, calibration_report
 from gaitscope.camera.scale import RodScale, scale_rig, transform_rig, world_from_rod
@@ -20,7 +23,7 @@ from gaitscope.camera.triangulate import Triangulation, stereo_triangulation, tr
 from gaitscope.data.camera import Camera, CameraRig
 
 __all__ = ["Camera", "CameraRig", "DropSync", "ExtrinsicCalibration", "IntrinsicCalibration",
-           "RodScale",
+           "PersonAssociator", "RodScale", "merge_detections",
            "Triangulation", "calibration_report", "refine_offsets", "resample_to_common",
            "scale_rig", "stereo_triangulation", "transform_rig", "triangulate",
            "world_from_rod"]
