@@ -1,22 +1,30 @@
 """Multi-camera triangulation: batched DLT, outlier-camera rejection, 3D covariance.
 
-Every point of every frame is solved at once.  The linear (DLT) system of a point seen
+Every point of every frame is solved together.  The linear (DLT) system of a point seen
 by cameras ``c`` at undistorted normalised image coordinates ``(x_c, y_c)`` stacks two
 rows per camera (Hartley & Zisserman, *Multiple View Geometry*, §12.2)::
 
     (x_c P_c³ − P_c¹) X = 0,   (y_c P_c³ − P_c²) X = 0,     P_c = [R_c | t_c]
 
 and ``X = (X₁, X₂, X₃, 1)`` minimises ``Xᵀ M X`` with ``M = Σ_c w_c (a_c1 a_c1ᵀ +
-a_c2 a_c2ᵀ)`` the weighted normal matrix: for all points at once, ``M`` by four matrix
-products and the 3 × 3 normal equations by Cramer's rule.  That is several times faster
-than the eigenvector of a batched ``numpy.linalg.eigh`` of ``M`` or a batched SVD of the
-``(N, 2C, 4)`` systems, at the same accuracy (``bench/triangulation_speed.py``).
+a_c2 a_c2ᵀ)`` the weighted normal matrix: for all points at once, ``M`` by one matrix
+product (it is linear in four coefficients per view) and the 3 × 3 normal equations by
+Cramer's rule.  That is several times faster than the eigenvector of a batched
+``numpy.linalg.eigh`` of ``M`` or a batched SVD of the ``(N, 2C, 4)`` systems, at the
+same accuracy; ``bench/triangulation_speed.py`` measures the whole call against
+aniposelib and a Pose2Sim-like loop.
 
 A row's residual is the depth ``z_c`` times the normalised image error, so a second
 pass re-weights the rows by ``f_c² / z_c²`` (the iterative linear method of Hartley &
 Sturm 1997): the algebraic cost then equals the pixel reprojection cost to first order,
 and the estimate is the linearised maximum-likelihood one whose covariance
 :func:`triangulate` reports.
+
+The points run in blocks small enough for every temporary to stay in cache, each block
+through the whole pipeline (the kernels are in :mod:`._triangulate_kernels`): lens
+inversion by Newton's method, the two-pass DLT with every view, reprojection errors and
+the Fisher information (lens included) in one pass.  Only the points some view of which
+then reprojects beyond ``max_reprojection_px`` go through the outlier-camera search.
 
 Seed 002 §5.4 triangulates a calibrated stereo pair with Bouguet's
 ``stereo_triangulation``; :func:`stereo_triangulation` keeps that function's signature
@@ -25,11 +33,13 @@ and outputs on top of :func:`triangulate`.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
 
+from gaitscope.camera import _triangulate_kernels as _k
 from gaitscope.data.camera import Camera, CameraRig
 from gaitscope.data.keypoints import Keypoints2D
 from gaitscope.data.motion import Motion
@@ -38,6 +48,16 @@ from gaitscope.errors import InvalidInput
 __all__ = ["Triangulation", "triangulate", "stereo_triangulation"]
 
 _SOURCE = "camera.triangulate"
+_BLOCK = 24576          # views per block: the temporaries of a block stay in cache
+_RIGS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()   # rig → its constants
+
+
+def _rig_arrays(rig: CameraRig) -> _k.RigArrays:
+    """The constants of ``rig``, gathered once per rig (rigs and cameras are frozen)."""
+    ra = _RIGS.get(rig)
+    if ra is None:
+        ra = _RIGS[rig] = _k.rig_arrays(rig)
+    return ra
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,179 +88,120 @@ class Triangulation:
     covariance_m2: np.ndarray
 
 
-# -- linear algebra ----------------------------------------------------------------------
-def _normalised_cameras(rig: CameraRig) -> tuple[np.ndarray, np.ndarray, float]:
-    """``[R | t]`` of every camera in a centred, scaled world: ``(C, 3, 4)``, centre, scale.
-
-    ``X = scale · X' + centre`` with the centre at the mean optical centre and the scale
-    the RMS distance of the optical centres from it, which keeps the 4×4 systems well
-    conditioned whatever the length unit.
-    """
-    centres = np.stack([c.center for c in rig])
-    c0 = centres.mean(axis=0)
-    s = float(np.sqrt(((centres - c0) ** 2).sum(axis=1).mean()))
-    s = s if s > 0 else 1.0
-    P = np.stack([np.hstack([s * c.R, (c.R @ c0 + c.t)[:, None]]) for c in rig])
-    return P, c0, s
-
-
-def _normal_matrices(xn: np.ndarray, P: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """``M = Σ_c w_c (a_c1 a_c1ᵀ + a_c2 a_c2ᵀ)`` of every point, ``(N, 4, 4)``.
-
-    With ``a_c1 = x_c p₃ − p₁`` and ``a_c2 = y_c p₃ − p₂`` (``p_i`` the rows of ``P_c``),
-    ``M`` is a sum of four fixed per-camera ``4 × 4`` matrices with per-point
-    coefficients; ``xn (C, N, 2)`` (NaN where ``w = 0``), ``P (C, 3, 4)``, ``w (C, N)``.
-    The sum is one ``einsum`` (no BLAS call: multithreaded BLAS on these thin products
-    is slower than a plain loop, and much slower on a loaded machine).
-    """
-    x, y = np.nan_to_num(xn[..., 0]), np.nan_to_num(xn[..., 1])
-    p1, p2, p3 = P[:, 0], P[:, 1], P[:, 2]
-
-    def outer(a, b):
-        return (a[:, :, None] * b[:, None, :]).reshape(len(P), 16)
-
-    coef = np.stack([w * (x * x + y * y), -w * x, -w * y, w])                 # (4, C, N)
-    Q = np.stack([outer(p3, p3), outer(p1, p3) + outer(p3, p1),
-                  outer(p2, p3) + outer(p3, p2), outer(p1, p1) + outer(p2, p2)])  # (4, C, 16)
-    return np.einsum("tcn,tck->nk", coef, Q).reshape(-1, 4, 4)
-
-
-def _inverse3(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Adjugate ``(N, 3, 3)`` and determinant ``(N,)`` of symmetric ``S (N, 3, 3)``.
-
-    Closed form, elementwise over ``N``: LAPACK's per-matrix overhead dominates
-    ``numpy.linalg.inv`` / ``solve`` for millions of 3 × 3 systems.
-    """
-    a, b, c = S[:, 0, 0], S[:, 0, 1], S[:, 0, 2]
-    d, e, f = S[:, 1, 1], S[:, 1, 2], S[:, 2, 2]
-    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
-    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
-    adj = np.stack([np.stack([c00, c01, c02], -1), np.stack([c01, c11, c12], -1),
-                    np.stack([c02, c12, c22], -1)], axis=1)
-    return adj, a * c00 + b * c01 + c * c02
-
-
-def _solve_normal(M: np.ndarray) -> np.ndarray:
-    """Minimiser ``(N, 3)`` of ``(X, 1) M (X, 1)ᵀ``: ``M₃₃ X = −m₄`` by Cramer's rule.
-
-    The inhomogeneous form of the DLT (``X₄ = 1``), exact for noiseless views and, once
-    the rows are divided by the depths, the linear least-squares step of the
-    reprojection cost (Hartley & Sturm 1997, "Iterative-LS").  NaN where ``M₃₃`` is
-    (nearly) singular: fewer than two usable views or rays that are parallel.
-    """
-    adj, det = _inverse3(M[:, :3, :3])
-    scale = np.trace(M[:, :3, :3], axis1=1, axis2=2) ** 3
-    with np.errstate(divide="ignore", invalid="ignore"):
-        X = np.einsum("nij,nj->ni", adj, -M[:, :3, 3]) / det[:, None]
-    X[~(np.abs(det) > 1e-12 * scale)] = np.nan
-    return X
-
-
-def _solve(xn: np.ndarray, P: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Weighted two-pass DLT: normalised-world points ``(N, 3)``, NaN if degenerate.
-
-    ``w (C, N)`` are the squared row weights (0 for a view not used), already holding
-    ``f_c²``; the second pass divides them by the squared depths of the first solution.
-    """
-    X = _solve_normal(_normal_matrices(xn, P, w))
-    depth = np.einsum("ci,ni->cn", P[:, 2, :3], X) + P[:, 2, 3:4]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w2 = np.where(w > 0, w / depth ** 2, 0.0)
-    X2 = _solve_normal(_normal_matrices(xn, P, np.where(np.isfinite(w2), w2, w)))
-    return np.where(np.isfinite(X2), X2, X)
-
-
-def _errors(X: np.ndarray, uv: np.ndarray, rig: CameraRig) -> np.ndarray:
-    """Pixel reprojection distances ``(C, N)`` of world points ``X (N, 3)``."""
-    return np.linalg.norm(rig.project(X) - uv, axis=-1)
-
-
-# -- outlier rejection ---------------------------------------------------------------------
-def _consensus(xn, P, w, to_world, uv, rig, threshold, min_cameras):
-    """Views agreeing with the best camera pair of each point: ``(C, N)`` booleans.
+# -- outlier rejection (the few points whose all-view solution fails the gate) ----------
+def _consensus(ra, x, y, w, u, v, threshold, min_cameras):
+    """Views agreeing with the best camera pair of each point: ``(C, n)`` booleans.
 
     Every pair of cameras (exhaustive RANSAC, deterministic) proposes a point; the pair
     with the most views within ``threshold`` px wins, ties going to the smaller mean
-    error.  Points where no pair reaches ``min_cameras`` inliers keep all their views.
+    error, then to the first pair.  Points where no pair reaches ``min_cameras`` inliers
+    keep all their views.  All pairs of all points are solved in one batch.
     """
     seen = w > 0
-    n = seen.shape[1]
-    best_count = np.zeros(n, dtype=int)
-    best_err = np.full(n, np.inf)
-    best = seen.copy()
-    for i, j in combinations(range(seen.shape[0]), 2):
-        pair = np.zeros_like(w)
-        pair[[i, j]] = w[[i, j]]
-        ok = seen[i] & seen[j]
-        if not ok.any():
-            continue
-        X = to_world(_solve(xn[:, ok], P, pair[:, ok]))
-        err = _errors(X, uv[:, ok], rig)
-        inl = seen[:, ok] & (err < threshold)
-        count = inl.sum(axis=0)
-        with np.errstate(invalid="ignore"):
-            mean = np.where(inl, err, 0.0).sum(axis=0) / np.maximum(count, 1)
-        idx = np.flatnonzero(ok)
-        better = (count > best_count[idx]) | ((count == best_count[idx]) & (mean < best_err[idx]))
-        better &= count >= min_cameras
-        best_count[idx[better]] = count[better]
-        best_err[idx[better]] = mean[better]
-        best[:, idx[better]] = inl[:, better]
-    return best
+    C, n = seen.shape
+    pairs = np.array(list(combinations(range(C), 2)))                   # (K, 2)
+    both = seen[pairs[:, 0]].T & seen[pairs[:, 1]].T                    # (n, K)
+    p, k = np.nonzero(both)                                             # the pairs to try
+    if len(p) == 0:
+        return seen
+    mask = np.zeros((C, len(pairs)))
+    mask[pairs[:, 0], np.arange(len(pairs))] = mask[pairs[:, 1], np.arange(len(pairs))] = 1
+    err = np.empty((C, len(p)))
+    step = max(256, _BLOCK // C)                                        # stay in cache
+    for i in range(0, len(p), step):
+        pi, ki = p[i:i + step], k[i:i + step]
+        err[:, i:i + step] = _k.reproject(
+            ra, _k.solve(ra, x[:, pi], y[:, pi], w[:, pi] * mask[:, ki]), u[:, pi], v[:, pi])
+    inl = seen[:, p] & (err < threshold)                                # (C, tries)
+    count = np.full(both.shape, -1)
+    count[p, k] = inl.sum(axis=0)
+    mean = np.full(both.shape, np.inf)
+    with np.errstate(invalid="ignore"):
+        mean[p, k] = np.where(inl, err, 0.0).sum(axis=0) / np.maximum(count[p, k], 1)
+    valid = count >= min_cameras
+    top = np.where(valid, count, -1).max(axis=1, keepdims=True)
+    mean = np.where(valid & (count == top), mean, np.inf)
+    pick = np.argmax(mean == mean.min(axis=1, keepdims=True), axis=1)   # first of the best
+    where = np.full(both.shape, -1)
+    where[p, k] = np.arange(len(p))
+    chosen = inl[:, np.maximum(where[np.arange(n), pick], 0)]
+    return np.where(valid.any(axis=1), chosen, seen)
 
 
-def _gate(X, used, xn, P, w, to_world, uv, rig, threshold, min_cameras):
+def _gate(X, used, ra, x, y, w, u, v, threshold, min_cameras):
     """Drop each point's worst view while its error exceeds ``threshold`` (in place)."""
+    cols = np.arange(used.shape[1])
     for _ in range(used.shape[0]):
-        err = np.where(used, _errors(X, uv, rig), -np.inf)
+        err = np.where(used, _k.reproject(ra, X, u, v), -np.inf)
         worst = np.argmax(err, axis=0)
-        cols = np.arange(used.shape[1])
         bad = (err[worst, cols] > threshold) & (used.sum(axis=0) > min_cameras)
         if not bad.any():
             break
         used[worst[bad], cols[bad]] = False
-        X[bad] = to_world(_solve(xn[:, bad], P, np.where(used[:, bad], w[:, bad], 0.0)))
+        X[:, bad] = _k.solve(ra, x[:, bad], y[:, bad], np.where(used[:, bad], w[:, bad], 0.0))
     return X
 
 
-# -- covariance ------------------------------------------------------------------------------
-def _jacobian(cam: Camera, X: np.ndarray) -> np.ndarray:
-    """``(N, 2, 3)`` derivative of ``cam.project`` (pixels per metre) at world ``X (N, 3)``.
+def _repair(X, used, ra, x, y, w, u, v, threshold, min_cameras):
+    """Outlier rejection of the points ``(3, n)`` whose views ``used`` do not all
+    reproject within ``threshold``: consensus (three or more cameras), then gating."""
+    if used.shape[0] >= 3:
+        used = _consensus(ra, x, y, w, u, v, threshold, min_cameras)
+        X = _k.solve(ra, x, y, np.where(used, w, 0.0))
+    return _gate(X, used, ra, x, y, w, u, v, threshold, min_cameras), used
 
-    Chain rule through the model of :class:`~gaitscope.data.camera.Camera`: pixels ←
-    ``K[:2, :2]`` ← Brown–Conrady distortion ← perspective division ← ``R``.
+
+def _block(out, sl, ra, uv, conf, confidence_weighting, threshold, min_cameras, noise2):
+    """Triangulate the points ``sl`` of ``uv (C, n, 2)`` into the arrays ``out``.
+
+    Each block (``_BLOCK`` views) runs the whole pipeline while its temporaries are in
+    cache: undistortion, two-pass DLT with every view, reprojection and information;
+    then the outlier-camera search for the few points some view of which reprojects
+    beyond ``threshold``.
     """
-    pc = cam.to_camera(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        iz = 1.0 / pc[:, 2]
-    x, y = pc[:, 0] * iz, pc[:, 1] * iz
-    k1, k2, p1, p2, k3 = cam.dist
-    r2 = x * x + y * y
-    radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    dr = k1 + r2 * (2 * k2 + 3 * k3 * r2)                                  # d radial / d r²
-    D = np.stack([np.stack([radial + 2 * x * x * dr + 2 * p1 * y + 6 * p2 * x,
-                            2 * x * y * dr + 2 * p1 * x + 2 * p2 * y], -1),
-                  np.stack([2 * x * y * dr + 2 * p1 * x + 2 * p2 * y,
-                            radial + 2 * y * y * dr + 6 * p1 * y + 2 * p2 * x], -1)], axis=1)
-    zero = np.zeros_like(x)
-    persp = np.stack([np.stack([iz, zero, -x * iz], -1), np.stack([zero, iz, -y * iz], -1)],
-                     axis=1)                                                   # (N, 2, 3)
-    return cam.K[:2, :2] @ D @ persp @ cam.R
-
-
-def _covariance(X, used, weights, rig, noise_px):
-    """``(N, 3, 3)`` covariance ``σ² (Σ_c w_c J_cᵀ J_c)⁻¹`` with ``J_c`` the ``(2, 3)``
-    Jacobian of camera ``c``'s projection (lens included) at ``X (N, 3)``."""
-    info = np.zeros((len(X), 3, 3))
-    for c, cam in enumerate(rig):
-        J = np.nan_to_num(_jacobian(cam, X)) * np.sqrt(np.where(used[c], weights[c], 0.0)
-                                                       )[:, None, None]
-        info += np.swapaxes(J, 1, 2) @ J
-    adj, det = _inverse3(info)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cov = noise_px ** 2 * adj / det[:, None, None]
-    cov[~np.isfinite(X).all(axis=1) | ~(det > 0)] = np.nan
-    return cov
+    u, v = np.ascontiguousarray(uv[:, sl, 0]), np.ascontiguousarray(uv[:, sl, 1])
+    conf = conf[:, sl]
+    x, y = _k.undistort(ra, u, v)
+    seen = np.isfinite(x)
+    seen &= np.isfinite(y)
+    if confidence_weighting:
+        weights = np.where(seen & (conf > 0), conf, 0.0)
+    else:
+        weights = seen.astype(float)
+    hidden = ~seen
+    if hidden.any():
+        x[hidden] = 0.0
+        y[hidden] = 0.0
+    w = weights * ra.focal2
+    used = w > 0
+    X = _k.solve(ra, x, y, w)
+    err, info = _k.reproject(ra, X, u, v, weights)
+    if threshold is not None:
+        fails = ~(err < threshold)
+        fails &= used
+        # a point with no more than min_cameras views has no view to spare
+        bad = fails.any(axis=0) & np.isfinite(X[0]) & (used.sum(axis=0) > min_cameras)
+        if bad.any():
+            sub = (a[:, bad] for a in (x, y, w, u, v))
+            Xb, ub = _repair(X[:, bad], used[:, bad], ra, *sub, threshold, min_cameras)
+            X[:, bad], used[:, bad] = Xb, ub
+            err[:, bad], info[:, bad] = _k.reproject(ra, Xb, u[:, bad], v[:, bad],
+                                                     np.where(ub, weights[:, bad], 0.0))
+    n_used = used.sum(axis=0)
+    X[:, n_used < min_cameras] = np.nan
+    used &= np.isfinite(X[0])
+    n_used = used.sum(axis=0)
+    err *= err
+    err[~used] = 0.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(err.sum(axis=0) / n_used)
+    rms[n_used == 0] = np.nan
+    positions, rms_out, n_out, used_out, cov_out = out
+    cov_out[sl] = _k.covariance(info, X, noise2)
+    X *= ra.s
+    X += ra.c0[:, None]
+    positions[sl] = X.T
+    rms_out[sl], n_out[sl], used_out[:, sl] = rms, n_used, used
 
 
 # -- public API --------------------------------------------------------------------------------
@@ -254,9 +215,11 @@ def _check(keypoints, rig, min_cameras, max_reprojection_px, noise_px) -> Camera
     if len(rig) != keypoints.n_cameras:
         raise InvalidInput(f"keypoints have {keypoints.n_cameras} cameras, the rig {len(rig)}",
                            source=_SOURCE, field="cameras")
-    if set(rig.names) == set(keypoints.camera_names):
+    if rig.names == keypoints.camera_names:
+        pass
+    elif set(rig.names) == set(keypoints.camera_names):
         rig = rig.select(keypoints.camera_names)
-    elif rig.names != keypoints.camera_names:
+    else:
         raise InvalidInput(f"keypoints' cameras {keypoints.camera_names} are not the rig's "
                            f"{rig.names}", source=_SOURCE, field="camera_names")
     if isinstance(min_cameras, bool) or not isinstance(min_cameras, (int, np.integer)) \
@@ -293,14 +256,16 @@ def triangulate(keypoints: Keypoints2D, rig: CameraRig, *, min_cameras: int = 2,
         weights and the covariance weights are proportional to it); views of confidence
         0 are dropped.  Otherwise every detected view counts equally.
     max_reprojection_px
-        Outlier-camera rejection, off when ``None``.  With three or more cameras the
-        views are first chosen by consensus over every camera pair (the pair with the
-        most views reprojecting within this many pixels); then, for every point, the
-        view with the largest reprojection error is dropped and the point re-solved
-        while that error exceeds the threshold and more than ``min_cameras`` views
-        remain.  An error along the epipolar lines of the remaining views cannot be
-        seen: a two-view point is never repaired, nor a three-view one whose bad view is
-        off along the epipolar lines of both pairs it forms.
+        Outlier-camera rejection, off when ``None``.  A point all of whose views
+        reproject within this many pixels of the solution from every view keeps them
+        all.  For the others, with three or more cameras, the views are first chosen by
+        consensus over every camera pair (the pair with the most views reprojecting
+        within the threshold); then the view with the largest reprojection error is
+        dropped and the point re-solved while that error exceeds the threshold and
+        more than ``min_cameras`` views remain.  An error along the epipolar lines of
+        the remaining views cannot be seen: a two-view point is never repaired, nor a
+        three-view one whose bad view is off along the epipolar lines of both pairs it
+        forms.
     noise_px
         Standard deviation of the detection noise per image coordinate, in pixels, of
         a view of confidence 1; scales ``covariance_m2``.
@@ -320,40 +285,18 @@ def triangulate(keypoints: Keypoints2D, rig: CameraRig, *, min_cameras: int = 2,
     """
     rig = _check(keypoints, rig, min_cameras, max_reprojection_px, noise_px)
     C, F, N = keypoints.xy.shape[:3]
-    uv = keypoints.xy.reshape(C, F * N, 2)
-    conf = keypoints.confidence.reshape(C, F * N)
-    xn = np.stack([cam.undistort_points(uv[c]) for c, cam in enumerate(rig)])
-    seen = np.isfinite(xn).all(axis=-1)
-    if confidence_weighting:
-        weights = np.where(seen & (np.nan_to_num(conf) > 0), np.nan_to_num(conf), 0.0)
-    else:
-        weights = seen.astype(float)
-    focal2 = np.array([c.K[0, 0] * c.K[1, 1] for c in rig])[:, None]
-    w = weights * focal2
-
-    P, c0, s = _normalised_cameras(rig)
-
-    def to_world(Xn: np.ndarray) -> np.ndarray:
-        return s * Xn + c0
-
-    used = w > 0
-    if max_reprojection_px is not None and C >= 3:
-        used = _consensus(xn, P, w, to_world, uv, rig, max_reprojection_px, min_cameras)
-    X = to_world(_solve(xn, P, np.where(used, w, 0.0)))
-    if max_reprojection_px is not None:
-        X = _gate(X, used, xn, P, w, to_world, uv, rig, max_reprojection_px, min_cameras)
-
-    n_used = used.sum(axis=0)
-    X[n_used < min_cameras] = np.nan
-    used &= np.isfinite(X).all(axis=1)
-    n_used = used.sum(axis=0)
-    err = _errors(X, uv, rig)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt(np.where(used, err ** 2, 0.0).sum(axis=0) / n_used)
-    rms[n_used == 0] = np.nan
-    cov = _covariance(X, used, weights, rig, float(noise_px))
-
-    motion = Motion(X.reshape(F, N, 3), keypoints.names, keypoints.rate_hz, "world",
+    n = F * N
+    uv = keypoints.xy.reshape(C, n, 2)
+    conf = keypoints.confidence.reshape(C, n)
+    ra = _rig_arrays(rig)
+    out = (np.empty((n, 3)), np.empty(n), np.empty(n, dtype=int), np.empty((C, n), dtype=bool),
+           np.empty((n, 3, 3)))
+    step = max(256, _BLOCK // C)
+    for i in range(0, n, step):
+        _block(out, slice(i, i + step), ra, uv, conf, confidence_weighting,
+               max_reprojection_px, min_cameras, float(noise_px) ** 2)
+    positions, rms, n_used, used, cov = out
+    motion = Motion(positions.reshape(F, N, 3), keypoints.names, keypoints.rate_hz, "world",
                     keypoints.t0_s)
     return Triangulation(motion, rms.reshape(F, N), n_used.reshape(F, N),
                          used.reshape(C, F, N), cov.reshape(F, N, 3, 3))
