@@ -79,3 +79,31 @@ def test_mocap_errors_are_one_line(scene_dir, tmp_path, capsys):
     code, _, err = run(["mocap", "--calibration", str(scene_dir / "markers.npz"),
                         "--tracks", str(scene_dir / "markers.npz")], capsys)
     assert code == 2 and "not a calibration" in err
+
+
+def test_mocap_people_from_openpose_folders(tmp_path, capsys):
+    from gaitscope.camera.associate import merge_detections
+    from gaitscope.data import CameraRig
+    from tests.camera.test_associate import RATE_HZ, make_scene
+
+    rig, motions, kps = make_scene(4, 4)
+    dets, _ = merge_detections(kps, rng=np.random.default_rng(0))
+    folders = []
+    for c, cam in enumerate(rig):
+        folder = tmp_path / cam.name
+        folder.mkdir()
+        for f, people in enumerate(dets[c]):
+            doc = {"version": 1.3, "people": [
+                {"person_id": [-1], "pose_keypoints_2d":
+                 np.nan_to_num(p, nan=0.0).ravel().tolist()} for p in people]}
+            (folder / f"walk_{f:012d}_keypoints.json").write_text(json.dumps(doc))
+        folders += ["--keypoints", str(folder)]
+    io.write(tmp_path / "rig.toml", CameraRig(tuple(rig)))
+    code, out, err = run(["mocap", "--calibration", str(tmp_path / "rig.toml"), *folders,
+                          "--rate-hz", str(RATE_HZ), "--people", "--out",
+                          str(tmp_path / "out")], capsys)
+    assert code in (0, None), err
+    assert "3 people found" in out
+    for k in (1, 2, 3):
+        back = io.read(tmp_path / "out" / f"person_{k}" / "trial.trc")
+        assert "knee_l" in back.names

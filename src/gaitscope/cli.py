@@ -288,6 +288,9 @@ def mocap(
         "--measure", help="A subject measurement in mm, e.g. --measure leg_length_l=940.")]
     = None,
     cutoff_hz: Annotated[float, typer.Option(help="Low-pass before the analysis, Hz.")] = 6.0,
+    people: Annotated[bool, typer.Option(
+        "--people", help="OpenPose input: capture every person (associated across cameras "
+                         "and over time), each into out/person_N.")] = False,
     out: Annotated[Path, typer.Option(help="Folder for the 3D trial and its analysis.")]
     = Path("mocap"),
 ) -> None:
@@ -303,6 +306,9 @@ def mocap(
     if type(rig).__name__ != "CameraRig":
         raise InvalidInput(f"holds a {type(rig).__name__}, not a calibration",
                            source=calibration, field="calibration")
+    if people:
+        _mocap_people(rig, keypoints or [], rate_hz, drop, offsets_ms, cutoff_hz, out)
+        return
     if tracks is not None:
         source = str(tracks)
         kp = io.read(tracks)
@@ -354,6 +360,37 @@ def mocap(
     console.print("files written:")
     for f in files:
         console.print(f"  {f}")
+
+
+def _mocap_people(rig, keypoints: list[Path], rate_hz: float | None, drop: Path | None,
+                  offsets_ms: str | None, cutoff_hz: float, out: Path) -> None:
+    """``gaitscope mocap --people``: every person of OpenPose folders."""
+    from gaitscope import io
+    from gaitscope.errors import InvalidInput
+    from gaitscope.io.openpose import read_openpose_people
+    from gaitscope.pipelines.mocap import run_mocap_people, write_mocap
+
+    if not keypoints or rate_hz is None:
+        raise InvalidInput("--people needs --keypoints (one OpenPose folder per camera) and "
+                           "--rate-hz", source="mocap", field="people")
+    offsets = None
+    if drop is not None:
+        from gaitscope.camera.sync import DropSync
+
+        d = io.read(drop)
+        offsets = DropSync().fit(d, d.rate_hz).offsets_s_
+    elif offsets_ms is not None:
+        offsets = [v / 1000.0 for v in _floats(offsets_ms, "--offsets-ms")]
+    with console.status("associating people and reconstructing…"):
+        detections, names = read_openpose_people(keypoints)
+        results = run_mocap_people(detections, names, rig, rate_hz=rate_hz, offsets_s=offsets,
+                                   cutoff_hz=cutoff_hz)
+        written = [write_mocap(r, out / f"person_{k + 1}") for k, r in enumerate(results)]
+    console.print(f"{len(results)} people found in {len(rig)} cameras")
+    for k, (r, files) in enumerate(zip(results, written, strict=True)):
+        p = r.analysis.parameters
+        console.print(f"person {k + 1}: {r.analysis.model} angles, speed {p.speed_m_s:.2f} m/s, "
+                      f"{len(r.analysis.trial.events)} events → {files[0].parent}")
 
 
 @app.command()

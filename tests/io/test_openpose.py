@@ -259,3 +259,22 @@ def test_fuzz_mutated_model_inferred(data):
             _read_one(path)
         except InvalidInput as exc:
             assert tmp in str(exc)
+
+
+def test_read_all_people_of_every_camera(tmp_path):
+    from gaitscope.io.openpose import read_openpose_people
+
+    a, b = _kp(1), _kp(2)
+    b[3] = 0.0                                      # an undetected keypoint: 0, 0, 0
+    cam0 = _frames(tmp_path / "cam0", [[_person(a), _person(b)], [], [_person(b)]])
+    cam1 = _frames(tmp_path / "cam1", [[_person(b)], [_person(a)]])
+    detections, names = read_openpose_people([cam0, cam1])
+    assert names == keypoint_names("body25")
+    assert [len(f) for f in detections] == [3, 3]        # the shorter camera is padded
+    assert [f.shape[0] for f in detections[0]] == [2, 0, 1]
+    assert [f.shape[0] for f in detections[1]] == [1, 1, 0]
+    np.testing.assert_allclose(detections[0][0][0], a)
+    assert np.isnan(detections[0][0][1][3]).all()       # missing point → NaN
+    np.testing.assert_allclose(detections[0][0][1][4:], b[4:])
+    with pytest.raises(InvalidInput, match="no person in any frame"):
+        read_openpose_people(_frames(tmp_path / "empty", [[], []]))

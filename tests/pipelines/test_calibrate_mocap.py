@@ -89,7 +89,7 @@ def test_mocap_sagittal_angles_against_truth(lab, captured):
     a = captured.analysis
     assert a.model == "one-side-sagittal"         # cameras on one side see one leg
     est, truth = a.trial.angles, scene.trial.angles
-    t = est.times_s + scene.sensors["markers"].offsets_s[0]
+    t = est.times_s - captured.quality["clock_shift_s"] + scene.sensors["markers"].offsets_s[0]
     for name in ("knee_flexion_r", "ankle_dorsiflexion_r"):
         d = est[name] - np.interp(t, truth.times_s, truth[name])
         assert np.isfinite(d).sum() > 20
@@ -114,3 +114,42 @@ def test_mocap_refuses_an_empty_camera(lab, calibrated):
         run_mocap(empty, calibrated.rig, analyze=False)
     with pytest.raises(InvalidInput, match="2 cameras of tracks but 1"):
         run_mocap(tracks, type(calibrated.rig)((calibrated.rig[0],)), analyze=False)
+
+
+def test_mocap_of_several_people_with_unsynchronised_cameras():
+    from gaitscope.camera.associate import merge_detections
+    from gaitscope.data import Keypoints2D
+    from gaitscope.pipelines.mocap import run_mocap_people
+    from tests.camera.test_associate import RATE_HZ, make_scene
+
+    rig, motions, kps = make_scene(3, 4)
+    # cameras 1–3 started 2, 5 and 1 frames after camera 0: drop their
+    # first frames, so frame k of camera c shows the scene at (k + lag_c) / rate
+    lag = np.array([0, 2, 5, 1])
+    offsets = lag / RATE_HZ
+    shifted = []
+    for kp in kps:
+        xy = np.full_like(kp.xy, np.nan)
+        conf = np.full_like(kp.confidence, np.nan)
+        for c, s in enumerate(lag):
+            xy[c, :kp.n_frames - s] = kp.xy[c, s:]
+            conf[c, :kp.n_frames - s] = kp.confidence[c, s:]
+        shifted.append(Keypoints2D(xy, conf, kp.names, kp.rate_hz, kp.camera_names))
+    dets, _ = merge_detections(shifted, rng=np.random.default_rng(1))
+    people = run_mocap_people(dets, kps[0].names, rig, rate_hz=RATE_HZ, offsets_s=offsets,
+                              analyze=False)
+    assert len(people) == 3
+    # each reconstructed person follows one true walker: mid-hip within 10 cm (median;
+    # the simulated detector's noise is ~1.5 % of the person's height)
+    found = set()
+    for r in people:
+        m = r.stereo.trial.motion                   # on camera 0's clock = the scene's
+        k = np.rint((m.times_s - r.quality["clock_shift_s"]) * RATE_HZ).astype(int)
+        inside = (k >= 0) & (k < motions[0].n_frames)
+        hips = (m["hip_l"] + m["hip_r"])[inside] / 2
+        errs = [np.nanmedian(np.linalg.norm(hips - (t["hip_l"] + t["hip_r"])[k[inside]] / 2,
+                                            axis=1)) for t in motions]
+        best = int(np.nanargmin(errs))
+        assert errs[best] < 0.10
+        found.add(best)
+    assert found == {0, 1, 2}

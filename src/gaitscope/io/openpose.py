@@ -29,7 +29,7 @@ from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import atomic_dir, reading
 
-__all__ = ["read_openpose", "write_openpose"]
+__all__ = ["read_openpose", "read_openpose_people", "write_openpose"]
 
 _FMT = "OpenPose JSON"
 _FRAME = re.compile(r"(\d+)(?:_keypoints)?\.json$", re.IGNORECASE)
@@ -229,6 +229,59 @@ def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[s
     missing = ~(data[..., 2] > 0)
     data[missing] = np.nan
     return Keypoints2D(data[..., :2], data[..., 2], names, rate_hz, tuple(cams))
+
+
+def read_openpose_people(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
+                         *, model: str | None = None
+                         ) -> tuple[list[list[np.ndarray]], tuple[str, ...]]:
+    """Every person of OpenPose JSON folders (one per camera), for multi-person capture.
+
+    Parameters
+    ----------
+    folders
+        One folder per camera (see :func:`read_openpose`).
+    model
+        Pose model; by default the one with as many keypoints as the files.
+
+    Returns
+    -------
+    detections, names
+        ``detections[camera][frame]``: ``(people, points, 3)`` of ``x, y, confidence``
+        (missing points NaN), the input of
+        :class:`gaitscope.camera.associate.PersonAssociator`; cameras with fewer files
+        get empty frames at the end.  ``names``: canonical keypoint names.
+    """
+    if isinstance(folders, str | os.PathLike):
+        folders = [folders]
+    paths = [Path(f) for f in folders]
+    if not paths:
+        raise InvalidInput("no folder given", field="folders")
+    names = None if model is None else _names(model, None, paths[0])
+    n = None if names is None else len(names)
+    per_camera: list[list[np.ndarray]] = []
+    first = None
+    for folder in paths:
+        frames = []
+        for path in _frame_files(folder):
+            people, _ = _read_frame(path, n)
+            if n is None and people.shape[1]:
+                n, first = people.shape[1], path
+            frames.append(people)
+        per_camera.append(frames)
+    if n is None:
+        raise InvalidInput("no person in any frame, so the pose model is unknown; pass "
+                           "model=", source=paths[0])
+    if names is None:
+        names = _names(None, n, first)
+    n_frames = max(len(f) for f in per_camera)
+    out = []
+    for frames in per_camera:
+        frames = [f if f.shape[1] == n else np.zeros((0, n, 3)) for f in frames]
+        frames += [np.zeros((0, n, 3))] * (n_frames - len(frames))
+        for f in frames:
+            f[~(f[..., 2] > 0)] = np.nan
+        out.append(frames)
+    return out, names
 
 
 def write_openpose(folder: str | os.PathLike[str], keypoints: Keypoints2D, *,

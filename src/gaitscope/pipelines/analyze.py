@@ -126,6 +126,25 @@ def z_up(trial: Trial) -> Trial:
     return trial.replace(motion=m.transform(R, np.zeros(3)))
 
 
+def _stand_in_feet(trial: Trial) -> tuple[Trial, bool]:
+    """Pose models without foot points (COCO-17, COCO-18) get heel and toe points at the
+    ankle, so that gait events can be detected from the ankles (the ankle's most
+    anterior and posterior positions relative to the pelvis stand in for the heel's and
+    the toe's, Zeni 2008; expect later heel strikes and earlier toe offs than from
+    feet); the ankle angle is then not computed.  A missing ``mid_hip`` is the hips'
+    midpoint.  Returns the trial and whether foot stand-ins were added."""
+    m = trial.motion
+    if "mid_hip" not in m and "hip_l" in m and "hip_r" in m:   # the pelvis, for events
+        m = m.with_points(((m["hip_l"] + m["hip_r"]) / 2)[:, None], ["mid_hip"])
+        trial = trial.replace(motion=m)
+    feet = [f"{p}_{s}" for p in ("heel", "toe") for s in "lr"]
+    if all(n in m for n in feet) or not all(f"ankle_{s}" in m for s in "lr"):
+        return trial, False
+    add = [n for n in feet if n not in m]
+    pos = np.stack([m[f"ankle_{n[-1]}"] for n in add], axis=1)
+    return trial.replace(motion=m.with_points(pos, add)), True
+
+
 def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
             marker_diameter_m: float | None, measurements: dict[str, float] | None
             ) -> tuple[Angles, str]:
@@ -178,13 +197,22 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
     from gaitscope.gait.parameters import bone_lengths, spatiotemporal
 
+    stand_in = False
     if not _has_pig_markers(trial):
-        trial = z_up(canonical_joints(trial))
+        trial, stand_in = _stand_in_feet(z_up(canonical_joints(trial)))
     if cutoff_hz:
         from gaitscope.filters import butterworth
 
         trial = trial.replace(motion=butterworth(trial.motion, cutoff_hz=cutoff_hz))
     angles, model = _angles(trial, static, flat_foot, marker_diameter_m, measurements)
+    if stand_in:                                  # no foot points: no ankle angle
+        from gaitscope.data import Angles
+
+        deg = np.array(angles.deg)
+        for name in ("ankle_dorsiflexion_l", "ankle_dorsiflexion_r"):
+            if name in angles.names:
+                deg[:, angles.index(name)] = np.nan
+        angles = Angles(deg, angles.names, angles.rate_hz, t0_s=angles.t0_s)
     recorded = trial.events
     if detect_events:
         events = ZeniEvents().detect(trial).events_

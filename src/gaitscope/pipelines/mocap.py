@@ -14,6 +14,7 @@ that z points up; nothing is moved when the fall is too short to fit.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from dataclasses import dataclass, field
@@ -50,7 +51,8 @@ class MocapResult:
         Angle the world was turned to make z point up (0 when not levelled).
     quality
         Plain data: per point coverage %, reprojection px (median, 95th percentile),
-        offsets (ms), gravity check.
+        offsets (ms), gravity check, and ``clock_shift_s``: the trial's times are camera
+        0's clock plus this (0 unless an earlier camera made it start before 0).
     """
 
     stereo: object
@@ -181,6 +183,19 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
         raise InvalidInput("no point was seen by two cameras at once: check that the "
                            "calibration belongs to these cameras", source=source,
                            field="tracks")
+    # the common time base starts with the earliest camera, possibly before camera 0:
+    # trim the frames where nothing was reconstructed, and start the trial's clock at
+    # 0 if it would start before (C3D cannot hold negative times)
+    seen_any = np.isfinite(motion.positions).any(axis=(1, 2))
+    first, last = np.flatnonzero(seen_any)[[0, -1]]
+    motion = motion.slice_frames(int(first), int(last) + 1)
+    shift = max(0.0, -motion.t0_s)
+    if shift:
+        motion = dataclasses.replace(motion, t0_s=motion.t0_s + shift)
+    keep = slice(int(first), int(last) + 1)
+    result = dataclasses.replace(
+        result, trial=result.trial.replace(motion=motion),
+        reprojection_px=result.reprojection_px[keep], n_cameras=result.n_cameras[keep])
     analysis = None
     if analyze:
         from gaitscope.pipelines.analyze import analyze_trial
@@ -201,6 +216,7 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
         "gravity_direction_sd_deg": None if not np.isfinite(gravity_sd_deg)
         else gravity_sd_deg,
         "levelled_by_deg": tilt,
+        "clock_shift_s": shift,
     }
     return MocapResult(result, analysis, gravity, tilt, quality)
 
@@ -225,3 +241,64 @@ def write_mocap(result: MocapResult, out_dir: str | os.PathLike[str]) -> list[Pa
 
         files += write_analysis(result.analysis, out)
     return files
+
+
+def run_mocap_people(detections: list[list[np.ndarray]], names: tuple[str, ...],
+                     rig: CameraRig, *, rate_hz: float, offsets_s: np.ndarray | None = None,
+                     associator: object | None = None, **options: object
+                     ) -> list[MocapResult]:
+    """Markerless capture of several people: associate, then reconstruct each.
+
+    Parameters
+    ----------
+    detections
+        ``[camera][frame] (people, points, 3)`` of ``x, y, confidence`` in each camera's
+        own frames (e.g. :func:`gaitscope.io.openpose.read_openpose_people`).
+    names
+        The keypoint names.
+    rig
+        The calibrated cameras, in the order of ``detections``.
+    rate_hz
+        Frame rate of every camera.
+    offsets_s
+        Start of each camera's clock on camera 0's, seconds (default synchronous).  The
+        whole-frame part is undone before the people are associated, the sub-frame
+        part by the resampling of :func:`run_mocap`.
+    associator
+        A :class:`gaitscope.camera.associate.PersonAssociator` (default settings if
+        None).
+    options
+        Passed to :func:`run_mocap` (``cutoff_hz``, ``analyze`` …).
+
+    Returns
+    -------
+    list of MocapResult
+        One per person found, in order of first appearance.
+    """
+    import dataclasses
+
+    from gaitscope.camera.associate import PersonAssociator
+
+    if len(detections) != len(rig):
+        raise InvalidInput(f"{len(detections)} cameras of detections but {len(rig)} in the "
+                           "calibration", source=_SOURCE, field="cameras")
+    off = np.zeros(len(rig)) if offsets_s is None else np.asarray(offsets_s, dtype=float)
+    if off.shape != (len(rig),) or not np.isfinite(off).all():
+        raise InvalidInput(f"expected {len(rig)} finite offsets, got {offsets_s!r}",
+                           source=_SOURCE, field="offsets_s")
+    off = off - off[0]
+    shift = np.rint(off * rate_hz).astype(int)
+    shift -= shift.min()
+    n = max(len(d) + s for d, s in zip(detections, shift, strict=True))
+    empty = np.zeros((0, len(names), 3))
+    aligned = [[empty] * s + list(d) + [empty] * (n - s - len(d))
+               for d, s in zip(detections, shift, strict=True)]
+    assoc = associator if associator is not None else PersonAssociator()
+    assoc.fit(aligned, rig, rate_hz=rate_hz, names=names)
+    residual = off - (shift - shift[0]) / rate_hz
+    results = []
+    for k, person in enumerate(assoc.persons_):
+        person = dataclasses.replace(person, camera_names=rig.names)
+        results.append(run_mocap(person, rig, offsets_s=residual, source=f"person {k + 1}",
+                                 **options))
+    return results
