@@ -1,0 +1,329 @@
+"""Lifting 2D keypoints to 3D joints with a registered depth image (seed 001, §II.A).
+
+Seed 001 reads "the depth value z_j of joint j" at its 2D keypoint ``p_j = (x_j, y_j, ε)``
+and "directly back-project[s] the 2D points onto the 3D space as P_j = [X_j, Y_j, Z_j]
+based on the pin-hole camera model"; Table II tracks joints with ε > 0.2 (here, as in
+:meth:`gaitscope.data.Keypoints2D.thresholded`, confidences below 0.2 are dropped).
+
+Two details the seed leaves open are made explicit here:
+
+- **Robust depth sample** (:func:`sample_depth`).  A keypoint near a silhouette sees the
+  background (or a hole) behind it in part of its window.  The sample is the median of
+  the valid depths of the window that lie within ``band_m`` of the window's lower
+  ``quantile`` — the nearest depth cluster, i.e. the body — and an optional body mask
+  removes everything else.
+- **Surface offset** (:data:`SURFACE_OFFSET_M`).  Depth is measured on the skin, the
+  joint centre lies inside the limb: the sample is pushed back along the viewing ray
+  by a per-joint offset.  The defaults are the twin's capsule radii
+  (:mod:`gaitscope.sim.body`, a 1.75 m adult), an assumption that is good to about
+  ±2 cm on real bodies; pass ``surface_offset_m=0.0`` to get the skin point.
+- **Depth spread check.**  A window beside a thin arm or shank may see only the wall
+  behind it; a joint whose depth is more than ``max_spread_m`` from the median depth of
+  the frame's joints is dropped (NaN) rather than lifted onto the background.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from gaitscope.data import Camera, Keypoints2D, Motion
+from gaitscope.errors import InvalidInput
+
+__all__ = ["SURFACE_OFFSET_M", "sample_depth", "back_project", "DepthLifter"]
+
+_OWNER = "rgbd.lift"
+
+#: Depth of each joint centre behind the skin seen by the camera, metres: the radius of
+#: the widest body capsule around the joint in :mod:`gaitscope.sim.body` (pelvis at the
+#: hips, thigh at the knee, shank at the ankle, foot at heel and toes ...).  Joints not
+#: listed (face landmarks) are on the surface: 0.
+SURFACE_OFFSET_M: dict[str, float] = {
+    "mid_hip": 0.13, "neck": 0.10, "head": 0.10, "mid_shoulder": 0.13,
+    **{f"hip_{s}": 0.10 for s in "lr"}, **{f"knee_{s}": 0.075 for s in "lr"},
+    **{f"ankle_{s}": 0.05 for s in "lr"}, **{f"heel_{s}": 0.035 for s in "lr"},
+    **{f"toe_{s}": 0.035 for s in "lr"}, **{f"small_toe_{s}": 0.035 for s in "lr"},
+    **{f"shoulder_{s}": 0.045 for s in "lr"}, **{f"elbow_{s}": 0.045 for s in "lr"},
+    **{f"wrist_{s}": 0.035 for s in "lr"},
+}
+
+
+def sample_depth(depth_m: np.ndarray, xy: np.ndarray, /, *, window_px: int | np.ndarray = 7,
+                 quantile: float = 0.1, band_m: float = 0.08, min_valid: int = 3,
+                 body_mask: np.ndarray | None = None) -> np.ndarray:
+    """Robust depth of the surface seen at each keypoint.
+
+    For each keypoint, the valid depths of the ``window_px`` × ``window_px`` window
+    centred on its (rounded) pixel are sorted; ``z_q`` is their lower ``quantile``; the
+    sample is the median of those within ``[z_q − band_m, z_q + band_m]``.  Vectorised
+    over keypoints (the windows are gathered with fancy indexing).
+
+    Parameters
+    ----------
+    depth_m
+        Depth frame ``(H, W)``, metres, NaN where invalid.
+    xy
+        Keypoints ``(points, 2)``, pixels; NaN rows are not sampled.
+    window_px
+        Odd window side, pixels, ≥ 1: one for all keypoints or one per keypoint
+        ``(points,)`` (e.g. scaled with distance).
+    quantile
+        Lower quantile in ``[0, 1]`` that locates the nearest depth cluster (0: the
+        nearest valid pixel; small values ignore isolated flying pixels).
+    band_m
+        Half-width of the kept cluster, metres (smaller than the body–background gap).
+    min_valid
+        Fewest valid pixels a window needs, ≥ 1.
+    body_mask
+        Optional ``(H, W)`` bool mask of the subject: other pixels are ignored.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(points,)`` depths, metres; NaN where the window has too few valid pixels or
+        the keypoint is NaN.
+    """
+    where = f"{_OWNER}.sample_depth"
+    d = np.asarray(depth_m)
+    if d.ndim != 2:
+        raise InvalidInput(f"expected (H, W), got shape {d.shape}", source=where,
+                           field="depth_m")
+    pts = np.asarray(xy, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InvalidInput(f"expected (points, 2), got shape {pts.shape}", source=where,
+                           field="xy")
+    win = np.broadcast_to(np.asarray(window_px), (pts.shape[0],))
+    if win.size and (np.any(win < 1) or np.any(win % 2 != 1)):
+        raise InvalidInput(f"expected odd sizes ≥ 1, got {window_px!r}", source=where,
+                           field="window_px")
+    if not 0.0 <= quantile <= 1.0:
+        raise InvalidInput(f"expected a value in [0, 1], got {quantile!r}", source=where,
+                           field="quantile")
+    if not band_m > 0:
+        raise InvalidInput(f"expected > 0, got {band_m!r}", source=where, field="band_m")
+    if not isinstance(min_valid, int | np.integer) or min_valid < 1:
+        raise InvalidInput(f"expected an integer ≥ 1, got {min_valid!r}", source=where,
+                           field="min_valid")
+    if body_mask is not None and np.shape(body_mask) != d.shape:
+        raise InvalidInput(f"expected shape {d.shape}, got {np.shape(body_mask)}",
+                           source=where, field="body_mask")
+    out = np.full(pts.shape[0], np.nan)
+    h, w = d.shape
+    with np.errstate(invalid="ignore"):
+        ok = (np.isfinite(pts).all(axis=1) & (pts[:, 0] > -0.5) & (pts[:, 0] < w - 0.5)
+              & (pts[:, 1] > -0.5) & (pts[:, 1] < h - 0.5))
+    if not ok.any():
+        return out
+    half = int(win.max()) // 2
+    r = np.arange(-half, half + 1)
+    dy, dx = (a.ravel() for a in np.meshgrid(r, r, indexing="ij"))
+    c = np.rint(pts[ok]).astype(np.intp)
+    rows = np.clip(c[:, 1:2] + dy, 0, h - 1)                           # (P, n)
+    cols = np.clip(c[:, 0:1] + dx, 0, w - 1)
+    vals = d[rows, cols].astype(float)
+    outside = np.maximum(np.abs(dy), np.abs(dx))[None, :] > (win[ok, None] // 2)
+    if body_mask is not None:
+        outside |= ~np.asarray(body_mask, bool)[rows, cols]
+    vals[outside] = np.nan
+    vals.sort(axis=1)                                                   # NaN last
+    n_valid = np.isfinite(vals).sum(axis=1)
+    good = n_valid >= min_valid
+    k = np.arange(vals.shape[0])
+    zq = vals[k, np.floor(quantile * np.maximum(n_valid - 1, 0)).astype(np.intp)]
+    with np.errstate(invalid="ignore"):
+        lo = (vals < (zq - band_m)[:, None]).sum(axis=1)
+        hi = (vals <= (zq + band_m)[:, None]).sum(axis=1)
+    m = np.maximum(hi - lo, 1)
+    last = vals.shape[1] - 1
+    a = vals[k, np.minimum(lo + (m - 1) // 2, last)]
+    b = vals[k, np.minimum(lo + m // 2, last)]
+    out[np.flatnonzero(ok)] = np.where(good, 0.5 * (a + b), np.nan)
+    return out
+
+
+def back_project(xy: np.ndarray, z_m: np.ndarray, camera: Camera) -> np.ndarray:
+    """Pin-hole back-projection of pixels with known depth into the camera frame.
+
+    ``P = z (x, y, 1)`` with ``(x, y)`` the undistorted normalised coordinates of the
+    pixel (``K⁻¹ (u, v, 1)`` when the camera has no distortion).
+
+    Parameters
+    ----------
+    xy
+        Pixels ``(..., 2)``.
+    z_m
+        Depth along the optical axis ``(...)``, metres (NaN gives NaN).
+    camera
+        Intrinsics ``K`` and ``dist`` (its pose is not used).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 3)`` points in the camera frame, metres.
+    """
+    uv = np.asarray(xy, dtype=float)
+    if np.any(camera.dist != 0):
+        n = camera.undistort_points(uv)
+    else:
+        K = camera.K
+        y = (uv[..., 1] - K[1, 2]) / K[1, 1]
+        n = np.stack([(uv[..., 0] - K[0, 2] - K[0, 1] * y) / K[0, 0], y], axis=-1)
+    z = np.asarray(z_m, dtype=float)[..., None]
+    return np.concatenate([n * z, z], axis=-1)
+
+
+class DepthLifter:
+    """2D keypoints + depth → 3D joints in the camera frame (seed 001, §II.A).
+
+    Parameters
+    ----------
+    window_px
+        Side of the depth window at each keypoint, pixels (odd).
+    window_m
+        If given, the window instead spans about ``window_m`` metres on the body: its
+        side is ``fx · window_m / z`` pixels (odd, between 3 and ``max_window_px``) with
+        ``z`` a first sample taken with ``window_px``.
+    max_window_px
+        Largest window side when ``window_m`` is used (odd).
+    quantile, band_m, min_valid
+        See :func:`sample_depth`.
+    min_confidence
+        Keypoints with confidence below this are not lifted (seed 001, Table II:
+        ε = 0.2).
+    surface_offset_m
+        Distance from the skin to the joint centre along the ray, metres: one value, or a
+        mapping joint name → metres (names not in it get 0).
+    max_spread_m
+        A joint whose sampled depth differs from the median depth of the frame's joints
+        by more than this is dropped (its window saw only the background: a keypoint
+        beside a thin arm or shank); needs 3 joints or more; ``None``: keep all.  A
+        walking body spans well under 1 m in depth.
+
+    Attributes
+    ----------
+    motion_ : Motion
+        Joints ``(frames, points, 3)``, ``frame="camera"``, NaN where not lifted.
+    confidence_ : numpy.ndarray
+        ``(frames, points)`` detection confidence of the lifted joints, NaN elsewhere.
+    depth_m_ : numpy.ndarray
+        ``(frames, points)`` sampled surface depth, metres.
+    """
+
+    def __init__(self, *, window_px: int = 7, window_m: float | None = None,
+                 max_window_px: int = 15, quantile: float = 0.1, band_m: float = 0.08,
+                 min_valid: int = 3, min_confidence: float = 0.2,
+                 surface_offset_m: float | Mapping[str, float] = SURFACE_OFFSET_M,
+                 max_spread_m: float | None = 0.8) -> None:
+        self.window_px = window_px
+        self.window_m = window_m
+        self.max_window_px = max_window_px
+        self.quantile = quantile
+        self.band_m = band_m
+        self.min_valid = min_valid
+        self.min_confidence = min_confidence
+        self.surface_offset_m = surface_offset_m
+        self.max_spread_m = max_spread_m
+
+    def offsets(self, names: Sequence[str]) -> np.ndarray:
+        """Surface offsets ``(points,)`` of the joints ``names``, metres."""
+        off = self.surface_offset_m
+        if isinstance(off, Mapping):
+            return np.array([float(off.get(n, 0.0)) for n in names])
+        return np.full(len(names), float(off))
+
+    def lift_frame(self, xy: np.ndarray, confidence: np.ndarray, depth_m: np.ndarray,
+                   camera: Camera, *, offsets_m: np.ndarray | float = 0.0,
+                   body_mask: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Lift the keypoints of one frame.
+
+        Parameters
+        ----------
+        xy
+            Keypoints ``(points, 2)``, pixels, NaN where not detected.
+        confidence
+            ``(points,)`` in ``[0, 1]``, NaN where not detected.
+        depth_m
+            Registered depth ``(H, W)``, metres, NaN where invalid.
+        camera
+            Intrinsics of the depth-registered colour camera.
+        offsets_m
+            Surface offsets ``(points,)`` or one value (see :meth:`offsets`).
+        body_mask
+            Optional ``(H, W)`` bool subject mask.
+
+        Returns
+        -------
+        points, confidence, depth
+            ``(points, 3)`` camera-frame metres, ``(points,)`` confidence and
+            ``(points,)`` sampled depth; NaN where not lifted.
+        """
+        xy = np.asarray(xy, dtype=float)
+        conf = np.asarray(confidence, dtype=float)
+        if xy.ndim != 2 or xy.shape[1] != 2 or conf.shape != xy.shape[:1]:
+            raise InvalidInput(f"expected xy (points, 2) and confidence (points,), got "
+                               f"{xy.shape} and {conf.shape}", source=f"{_OWNER}.DepthLifter",
+                               field="xy")
+        with np.errstate(invalid="ignore"):
+            use = conf >= self.min_confidence
+        pts = np.where(use[:, None], xy, np.nan)
+        kw = dict(quantile=self.quantile, band_m=self.band_m, min_valid=self.min_valid,
+                  body_mask=body_mask)
+        z = sample_depth(depth_m, pts, window_px=self.window_px, **kw)
+        if self.window_m is not None:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                side = np.rint(camera.K[0, 0] * self.window_m / z)
+            side = np.clip(np.where(np.isfinite(side), side, self.window_px), 3,
+                           self.max_window_px)
+            side = (side // 2 * 2 + 1).astype(int)
+            z = sample_depth(depth_m, pts, window_px=side, **kw)
+        finite = np.isfinite(z)
+        if self.max_spread_m is not None and finite.sum() >= 3:
+            far = np.abs(z - np.median(z[finite])) > self.max_spread_m
+            z = np.where(far, np.nan, z)
+        surface = back_project(xy, z, camera)
+        dist = np.linalg.norm(surface, axis=-1)
+        points = surface * (1.0 + np.asarray(offsets_m, dtype=float) / dist)[:, None]
+        lifted = np.isfinite(points).all(axis=1)
+        points[~lifted] = np.nan
+        return points, np.where(lifted, conf, np.nan), np.where(lifted, z, np.nan)
+
+    def lift(self, keypoints: Keypoints2D, depth_m: np.ndarray, camera: Camera, *,
+             body_mask: np.ndarray | None = None) -> DepthLifter:
+        """Lift every frame of a one-camera keypoint series; returns self.
+
+        Parameters
+        ----------
+        keypoints
+            Keypoints of one camera (``n_cameras == 1``; use ``keypoints.camera(name)``).
+        depth_m
+            Depth frames ``(frames, H, W)``, metres, NaN where invalid, one per
+            keypoint frame (filtered, e.g. by :func:`gaitscope.rgbd.depth.filter_depth`).
+        camera
+            Intrinsics of the camera.
+        body_mask
+            Optional ``(frames, H, W)`` bool subject masks.
+        """
+        where = f"{_OWNER}.DepthLifter.lift"
+        if not isinstance(keypoints, Keypoints2D) or keypoints.n_cameras != 1:
+            raise InvalidInput("expected a one-camera Keypoints2D (select one with "
+                               ".camera(name))", source=where, field="keypoints")
+        d = np.asarray(depth_m)
+        if d.ndim != 3 or d.shape[0] != keypoints.n_frames:
+            raise InvalidInput(f"expected ({keypoints.n_frames}, H, W) depth frames, got "
+                               f"shape {d.shape}", source=where, field="depth_m")
+        if body_mask is not None and np.shape(body_mask) != d.shape:
+            raise InvalidInput(f"expected shape {d.shape}, got {np.shape(body_mask)}",
+                               source=where, field="body_mask")
+        n, p = keypoints.n_frames, keypoints.n_points
+        pos, conf, z = np.full((n, p, 3), np.nan), np.full((n, p), np.nan), np.full((n, p), np.nan)
+        off = self.offsets(keypoints.names)
+        for i in range(n):
+            pos[i], conf[i], z[i] = self.lift_frame(
+                keypoints.xy[0, i], keypoints.confidence[0, i], d[i], camera, offsets_m=off,
+                body_mask=None if body_mask is None else body_mask[i])
+        self.motion_ = Motion(pos, keypoints.names, keypoints.rate_hz, "camera",
+                              keypoints.t0_s)
+        self.confidence_, self.depth_m_ = conf, z
+        return self

@@ -1,0 +1,221 @@
+"""Per-joint Kalman filtering of lifted RGB-D joints (seed 001, §II.A).
+
+Seed 001: "the Kalman filter is adopted to predict the possible 3D joint position
+while its 2D position loses tracking, which can also smooth the joint trajectories
+… the state vector x_KF consists of the 3D position P_j and its velocity vector v_j."
+
+:class:`JointTracker` wraps :class:`gaitscope.filters.KalmanSmoother` (constant
+velocity per joint, RTS smoother, prediction horizon) and adds the RGB-D error model:
+the measurement standard deviation grows with the square of the depth,
+``σ(z) = noise_at_1m_m · z²`` (disparity-based depth, Khoshelham & Oude Elberink
+2012), divided by the detection confidence as in ``KalmanSmoother``
+(variance ``σ² / confidence``).  ``KalmanSmoother`` fixes ``σ`` when it starts, so the
+per-frame depth factor enters through its confidence argument:
+``confidence' = confidence · (z_min / max(z, z_min))⁴`` with ``σ_ref = noise_at_1m_m · z_min²``,
+which gives exactly the variance above for every ``z ≥ z_min``.
+
+Lifting fails grossly now and then (a window that slides off a thin limb onto the
+floor or the other leg, a left/right swap of the detector): such a measurement would
+drag the constant-velocity state for many frames.  An innovation gate rejects it:
+before each update the normalised innovation squared ``NIS = Σ_axes ν² / S`` is
+computed from the wrapped filter's public state (``state_``, ``state_cov_``), and a
+joint whose NIS exceeds ``gate_nis`` (χ² with 3 degrees of freedom) is treated as lost
+for that frame — unless it has been rejected ``max_rejections`` times in a row, when
+the measurement is taken (the joint really moved).  :meth:`JointTracker.smooth` runs
+this gated pass online, then smooths the kept measurements with the RTS smoother.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from gaitscope.data import Motion
+from gaitscope.errors import InvalidInput
+from gaitscope.filters import KalmanSmoother
+
+__all__ = ["JointTracker"]
+
+_OWNER = "rgbd.JointTracker"
+
+
+class JointTracker:
+    """Constant-velocity Kalman filter per joint with depth-dependent measurement noise.
+
+    Parameters
+    ----------
+    process_noise
+        Acceleration spectral density ``q``, m²/s³ (see ``KalmanSmoother``); walking
+        limbs need a few m²/s³.
+    noise_at_1m_m
+        Measurement standard deviation of a joint at 1 m, metres; grows as ``z²``.
+    min_depth_m
+        Depth below which the noise stops shrinking (the sensor's near limit), metres.
+    max_predict_s
+        Longest prediction through a lost detection, seconds; after that the joint is
+        NaN until it is measured again (``None``: unlimited).
+    gate_nis
+        Innovation gate (χ²₃ quantile; 16.27 is the 99.9 % point); ``None``: no gating.
+    max_rejections
+        Consecutive rejections of a joint after which its measurement is accepted.
+
+    Attributes
+    ----------
+    filtered_, smoothed_ : Motion
+        After :meth:`smooth`: causal and RTS-smoothed joints ``(frames, points, 3)``.
+    kalman_ : KalmanSmoother
+        The wrapped filter (its ``nis_``, covariances and online state).
+    rejected_ : numpy.ndarray
+        After :meth:`smooth`: ``(frames, points)`` bool, measurements the gate dropped;
+        online, ``(points,)`` for the last :meth:`update`.
+
+    Examples
+    --------
+    >>> tr = JointTracker().reset(n_points=1, rate_hz=30.0)
+    >>> tr.update(np.array([[0.0, 0.0, 2.0]]), np.array([0.9])).round(3).tolist()
+    [[0.0, 0.0, 2.0]]
+    """
+
+    def __init__(self, *, process_noise: float = 5.0, noise_at_1m_m: float = 0.01,
+                 min_depth_m: float = 0.4, max_predict_s: float | None = 0.5,
+                 gate_nis: float | None = 16.27, max_rejections: int = 3) -> None:
+        self.process_noise = process_noise
+        self.noise_at_1m_m = noise_at_1m_m
+        self.min_depth_m = min_depth_m
+        self.max_predict_s = max_predict_s
+        self.gate_nis = gate_nis
+        self.max_rejections = max_rejections
+
+    def _kalman(self) -> KalmanSmoother:
+        for field in ("noise_at_1m_m", "min_depth_m"):
+            v = getattr(self, field)
+            if not (isinstance(v, int | float | np.floating) and np.isfinite(v) and v > 0):
+                raise InvalidInput(f"expected a finite number > 0, got {v!r}", source=_OWNER,
+                                   field=field)
+        if self.gate_nis is not None and not (isinstance(self.gate_nis, int | float)
+                                              and self.gate_nis > 0):
+            raise InvalidInput(f"expected a number > 0 or None, got {self.gate_nis!r}",
+                               source=_OWNER, field="gate_nis")
+        self._ref_var = (self.noise_at_1m_m * self.min_depth_m**2) ** 2
+        return KalmanSmoother(self.process_noise, np.sqrt(self._ref_var),
+                              max_predict_s=self.max_predict_s)
+
+    def weights(self, points: np.ndarray, confidence: np.ndarray | None) -> np.ndarray:
+        """Effective confidences ``(...,)`` fed to ``KalmanSmoother``.
+
+        Parameters
+        ----------
+        points
+            Measured joints ``(..., 3)``, camera frame, metres (NaN: lost).
+        confidence
+            Detection confidences ``(...,)`` in ``[0, 1]``, or ``None`` (all 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``confidence · (z_min / max(z, z_min))⁴``; NaN where the joint is lost.
+        """
+        p = np.asarray(points, dtype=float)
+        z = np.fmax(p[..., 2], self.min_depth_m)
+        c = np.ones(p.shape[:-1]) if confidence is None else np.asarray(confidence, float)
+        if c.shape != p.shape[:-1]:
+            raise InvalidInput(f"expected shape {p.shape[:-1]}, got {c.shape}", source=_OWNER,
+                               field="confidence")
+        lost = ~np.isfinite(p).all(axis=-1)
+        return np.where(lost, np.nan, c * (self.min_depth_m / z) ** 4)
+
+    # -- online ----------------------------------------------------------------------
+    def reset(self, n_points: int, rate_hz: float) -> JointTracker:
+        """Start tracking ``n_points`` joints at ``rate_hz``; returns self."""
+        self.kalman_ = self._kalman().reset(n_points, rate_hz)
+        self._dt = 1.0 / float(rate_hz)
+        self._q = np.broadcast_to(np.asarray(self.process_noise, float), (n_points,))
+        self._last = np.full((n_points, 3), np.nan)
+        self._streak = np.zeros(n_points, dtype=int)
+        self.rejected_ = np.zeros(n_points, dtype=bool)
+        return self
+
+    def update(self, points: np.ndarray, confidence: np.ndarray | None = None) -> np.ndarray:
+        """Advance one frame; returns the filtered joints.
+
+        Parameters
+        ----------
+        points
+            Lifted joints ``(points, 3)``, camera frame, metres; NaN where lost.
+        confidence
+            ``(points,)`` detection confidences in ``[0, 1]`` (NaN: lost).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(points, 3)`` filtered (or predicted, for lost joints) positions; NaN
+            before a joint's first measurement and beyond ``max_predict_s``.
+        """
+        if not hasattr(self, "kalman_"):
+            raise InvalidInput("call reset(n_points, rate_hz) before update()", source=_OWNER,
+                               field="update")
+        p = np.asarray(points, dtype=float)
+        if p.shape != self._last.shape:
+            raise InvalidInput(f"expected shape {self._last.shape}, got {p.shape}",
+                               source=_OWNER, field="points")
+        w = self.weights(p, confidence)
+        self.rejected_ = self._gate(p, w)
+        w = np.where(self.rejected_, np.nan, w)
+        self._last = self.kalman_.update(np.where(self.rejected_[:, None], np.nan, p), w)
+        return self._last
+
+    def _gate(self, p: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Joints ``(points,)`` whose measurement fails the innovation gate."""
+        tracked = np.isfinite(self._last).all(axis=1) & np.isfinite(w)
+        if self.gate_nis is None or not tracked.any():
+            return np.zeros(len(w), dtype=bool)
+        dt, x, P = self._dt, self.kalman_.state_, self.kalman_.state_cov_
+        pred = x[..., 0] + dt * x[..., 1]                                  # (points, 3)
+        var = (P[..., 0, 0] + 2 * dt * P[..., 0, 1] + dt**2 * P[..., 1, 1]
+               + self._q[:, None] * dt**3 / 3)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s = var + (self._ref_var / w)[:, None]
+            nis = (((p - pred) ** 2) / s).sum(axis=1)
+        reject = tracked & (nis > self.gate_nis) & (self._streak < self.max_rejections)
+        self._streak = np.where(reject, self._streak + 1, 0)
+        return reject
+
+    # -- batch -----------------------------------------------------------------------
+    def smooth(self, motion: Motion, /, *, confidence: np.ndarray | None = None
+               ) -> JointTracker:
+        """Filter forward and RTS-smooth a lifted sequence; returns self.
+
+        Parameters
+        ----------
+        motion
+            Lifted joints ``(frames, points, 3)``, camera frame, NaN where lost.
+        confidence
+            Optional ``(frames, points)`` detection confidences.
+        """
+        if not isinstance(motion, Motion):
+            raise InvalidInput(f"expected a Motion, got {type(motion).__name__}",
+                               source=_OWNER, field="motion")
+        w = self.weights(motion.positions, confidence)
+        if confidence is not None and np.shape(confidence) != motion.positions.shape[:2]:
+            raise InvalidInput(f"expected shape {motion.positions.shape[:2]}, got "
+                               f"{np.shape(confidence)}", source=_OWNER, field="confidence")
+        rejected = np.zeros(w.shape, dtype=bool)
+        if self.gate_nis is not None:
+            self.reset(motion.n_points, motion.rate_hz)
+            for k in range(motion.n_frames):
+                self.update(motion.positions[k], None if confidence is None
+                            else np.asarray(confidence, float)[k])
+                rejected[k] = self.rejected_
+        kept = replace(motion, positions=np.where(rejected[..., None], np.nan,
+                                                  motion.positions))
+        ks = self._kalman().smooth(kept, confidence=np.where(rejected, np.nan, w))
+        self.kalman_, self.rejected_ = ks, rejected
+        # online continuation after the last frame (update() carries on from here)
+        self._dt = 1.0 / motion.rate_hz
+        self._q = np.broadcast_to(np.asarray(self.process_noise, float), (motion.n_points,))
+        self._last = ks.filtered_.positions[-1].copy()
+        self._streak = np.zeros(motion.n_points, dtype=int)
+        self.filtered_ = replace(ks.filtered_, frame=motion.frame)
+        self.smoothed_ = replace(ks.smoothed_, frame=motion.frame)
+        return self
