@@ -69,7 +69,8 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
                duration_s: float = 4.0, rate_hz: float = 50.0, noise_px: float = 0.3,
                drop_rate: float = 0.01, images: bool = False,
                calibration_views: int = 0, extrinsic_views: int = 0,
-               board_square_m: float = 0.06) -> Scene:
+               board_square_m: float = 0.06, rig_options: dict[str, Any] | None = None
+               ) -> Scene:
     """Seed 002's two-webcam marker lab (§4.1, §5.1).
 
     The subject walks along +x past the cameras (x from 0 to about 5 m); the cameras
@@ -86,14 +87,16 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
         (``calibration_views`` per camera, for intrinsics) and ``extrinsic``
         (``extrinsic_views`` SharedBoardViews: one board placement imaged by all cameras
         at once).  With ``extrinsic_views`` the rod view also holds one image per camera.
-        Both boards are 9 × 6 inner corners of ``board_square_m``.
+        Both boards are 9 × 6 inner corners of ``board_square_m``.  ``rig_options`` go
+        to :func:`gaitscope.sim.cameras.stereo_rig` (``distance_m``, ``baseline_m``,
+        ``image_size``, ``focal_px`` …).
     """
     from gaitscope.sim import cameras
 
     rng = np.random.default_rng(seed)
     trial = _subject_trial(rng, pattern, duration_s=duration_s, rate_hz=100.0,
                            start_xy=(0.3, 0.0))
-    rig = cameras.stereo_rig(n_cameras=n_cameras, rng=rng)
+    rig = cameras.stereo_rig(n_cameras=n_cameras, rng=rng, **(rig_options or {}))
     offsets = cameras.camera_offsets(n_cameras, rng=rng)
     markers = cameras.render_trial(trial, rig, rate_hz=rate_hz, start_offsets_s=offsets,
                                    noise_px=noise_px, drop_rate=drop_rate, rng=rng)
