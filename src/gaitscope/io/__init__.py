@@ -1,7 +1,8 @@
 """File formats: every reader returns a :mod:`gaitscope.data` container.
 
 Each format has its own module (``c3d``, ``trc``, ``mot``, ``csv``,
-``calibration``, ``bouguet``, ``openpose``, ``depth``, ``pressure``, ``video``).
+``calibration``, ``bouguet``, ``qualisys``, ``openpose``, ``tracks``, ``tum``, ``depth``,
+``pressure``, ``video``).
 :func:`read` and :func:`write` pick the module from the file name (and, for ``.csv``
 and ``.txt``, from the first bytes), so the CLI and batch jobs need no format switch.
 
@@ -50,6 +51,8 @@ FORMATS: dict[str, Format] = {
                        "Keypoints2D"),
     "tracks": Format("gaitscope 2D tracks", "tracks", "read_tracks", "write_tracks",
                      "Keypoints2D"),
+    "qualisys": Format("Qualisys calibration", "qualisys", "read_qualisys_calibration",
+                       "write_qualisys_calibration", "CameraRig"),
 }
 
 _SUFFIXES = {
@@ -81,6 +84,8 @@ def format_of(path: str | os.PathLike[str]) -> Format:
         raise InvalidInput("a folder, but not one of OpenPose *_keypoints.json files",
                            source=p)
     suffix = p.suffix.lower()
+    if p.name.lower().endswith((".qca.txt", ".qca")):
+        return FORMATS["qualisys"]
     if suffix in (".csv", ".txt"):
         return FORMATS[_sniff_text(p) if p.exists() else "csv"]
     if suffix not in _SUFFIXES:
