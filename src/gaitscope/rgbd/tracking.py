@@ -101,15 +101,20 @@ class JointTracker:
         return KalmanSmoother(self.process_noise, np.sqrt(self._ref_var),
                               max_predict_s=self.max_predict_s)
 
-    def weights(self, points: np.ndarray, confidence: np.ndarray | None) -> np.ndarray:
+    def weights(self, points: np.ndarray, confidence: np.ndarray | None,
+                depth_m: np.ndarray | None = None) -> np.ndarray:
         """Effective confidences ``(...,)`` fed to ``KalmanSmoother``.
 
         Parameters
         ----------
         points
-            Measured joints ``(..., 3)``, camera frame, metres (NaN: lost).
+            Measured joints ``(..., 3)``, metres (NaN: lost); camera frame unless
+            ``depth_m`` is given.
         confidence
             Detection confidences ``(...,)`` in ``[0, 1]``, or ``None`` (all 1).
+        depth_m
+            ``(...,)`` each joint's depth from the camera, when ``points`` are in
+            another frame (e.g. the world, for a moving camera); default ``points[..., 2]``.
 
         Returns
         -------
@@ -117,7 +122,8 @@ class JointTracker:
             ``confidence · (z_min / max(z, z_min))⁴``; NaN where the joint is lost.
         """
         p = np.asarray(points, dtype=float)
-        z = np.fmax(p[..., 2], self.min_depth_m)
+        depth = p[..., 2] if depth_m is None else np.asarray(depth_m, dtype=float)
+        z = np.fmax(np.where(np.isfinite(depth), depth, np.inf), self.min_depth_m)
         c = np.ones(p.shape[:-1]) if confidence is None else np.asarray(confidence, float)
         if c.shape != p.shape[:-1]:
             raise InvalidInput(f"expected shape {p.shape[:-1]}, got {c.shape}", source=_OWNER,
@@ -136,15 +142,19 @@ class JointTracker:
         self.rejected_ = np.zeros(n_points, dtype=bool)
         return self
 
-    def update(self, points: np.ndarray, confidence: np.ndarray | None = None) -> np.ndarray:
+    def update(self, points: np.ndarray, confidence: np.ndarray | None = None, *,
+               depth_m: np.ndarray | None = None) -> np.ndarray:
         """Advance one frame; returns the filtered joints.
 
         Parameters
         ----------
         points
-            Lifted joints ``(points, 3)``, camera frame, metres; NaN where lost.
+            Lifted joints ``(points, 3)``, metres, NaN where lost: camera frame, or any
+            fixed frame (the world) with ``depth_m``.
         confidence
             ``(points,)`` detection confidences in ``[0, 1]`` (NaN: lost).
+        depth_m
+            ``(points,)`` the joints' depths from the camera (see :meth:`weights`).
 
         Returns
         -------
@@ -159,7 +169,7 @@ class JointTracker:
         if p.shape != self._last.shape:
             raise InvalidInput(f"expected shape {self._last.shape}, got {p.shape}",
                                source=_OWNER, field="points")
-        w = self.weights(p, confidence)
+        w = self.weights(p, confidence, depth_m)
         self.rejected_ = self._gate(p, w)
         w = np.where(self.rejected_, np.nan, w)
         self._last = self.kalman_.update(np.where(self.rejected_[:, None], np.nan, p), w)
@@ -182,21 +192,24 @@ class JointTracker:
         return reject
 
     # -- batch -----------------------------------------------------------------------
-    def smooth(self, motion: Motion, /, *, confidence: np.ndarray | None = None
-               ) -> JointTracker:
+    def smooth(self, motion: Motion, /, *, confidence: np.ndarray | None = None,
+               depth_m: np.ndarray | None = None) -> JointTracker:
         """Filter forward and RTS-smooth a lifted sequence; returns self.
 
         Parameters
         ----------
         motion
-            Lifted joints ``(frames, points, 3)``, camera frame, NaN where lost.
+            Lifted joints ``(frames, points, 3)``, NaN where lost: camera frame, or any
+            fixed frame with ``depth_m``.
         confidence
             Optional ``(frames, points)`` detection confidences.
+        depth_m
+            Optional ``(frames, points)`` depths from the camera (see :meth:`weights`).
         """
         if not isinstance(motion, Motion):
             raise InvalidInput(f"expected a Motion, got {type(motion).__name__}",
                                source=_OWNER, field="motion")
-        w = self.weights(motion.positions, confidence)
+        w = self.weights(motion.positions, confidence, depth_m)
         if confidence is not None and np.shape(confidence) != motion.positions.shape[:2]:
             raise InvalidInput(f"expected shape {motion.positions.shape[:2]}, got "
                                f"{np.shape(confidence)}", source=_OWNER, field="confidence")
@@ -205,7 +218,8 @@ class JointTracker:
             self.reset(motion.n_points, motion.rate_hz)
             for k in range(motion.n_frames):
                 self.update(motion.positions[k], None if confidence is None
-                            else np.asarray(confidence, float)[k])
+                            else np.asarray(confidence, float)[k],
+                            depth_m=None if depth_m is None else np.asarray(depth_m)[k])
                 rejected[k] = self.rejected_
         kept = replace(motion, positions=np.where(rejected[..., None], np.nan,
                                                   motion.positions))

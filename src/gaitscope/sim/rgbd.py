@@ -42,7 +42,7 @@ from gaitscope.skeleton import JOINTS
 __all__ = [
     "RGBDCamera", "RGBDFrame", "FrameTruth", "RGBDSequence", "render_sequence",
     "Room", "make_room", "CameraPath", "look_at", "static_camera", "robot_camera",
-    "DEFAULT_CLOTHING",
+    "DEFAULT_CLOTHING", "survey",
 ]
 
 
@@ -150,3 +150,32 @@ def render_sequence(motion: Motion,
     names = [p for p in kept.names if p in JOINTS]
     joints = kept.select(names).transform(sub.R, sub.t, frame="camera")
     return RGBDSequence(color, depth, true, mask, sub, joints, cam)
+
+
+def survey(camera: RGBDCamera, n_frames: int, *, rng: np.random.Generator,
+           noise: bool = True, height_m: float = 1.0
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The empty room filmed for the pre-built map (seed 001 §II.B).
+
+    The camera stands at ``height_m`` on a 3 × 3 grid over the room (1.2 m from the
+    walls) and turns on the spot, looking slightly down; ``n_frames`` poses are taken
+    evenly from the grid's 72 (8 headings per position).
+
+    Returns
+    -------
+    color, depth_m, R, t
+        ``(n, H, W, 3)`` uint8, ``(n, H, W)`` float32 metres (NaN: no return), and the
+        world → camera poses ``(n, 3, 3)``, ``(n, 3)``.
+    """
+    room = camera.room
+    poses = []
+    for x in np.linspace(room.lo_m[0] + 1.2, room.hi_m[0] - 1.2, 3):
+        for y in np.linspace(room.lo_m[1] + 1.2, room.hi_m[1] - 1.2, 3):
+            for a in np.deg2rad(np.arange(8) * 45.0):
+                poses.append(look_at((x, y, height_m), (x + np.cos(a), y + np.sin(a),
+                                                        height_m - 0.27)))
+    pick = np.unique(np.linspace(0, len(poses) - 1, max(1, int(n_frames))).round().astype(int))
+    frames = [camera.render(None, 0, poses[i], rng=rng, noise=noise) for i in pick]
+    return (np.stack([f.color for f in frames]),
+            np.stack([f.depth_m for f in frames]).astype(np.float32),
+            np.stack([poses[i][0] for i in pick]), np.stack([poses[i][1] for i in pick]))

@@ -131,7 +131,7 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
 
 def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
                n_frames: int | None = None, image_size: tuple[int, int] = (640, 480),
-               noise: bool = True) -> Scene:
+               noise: bool = True, survey_frames: int = 0) -> Scene:
     """Seed 001's robot-mounted RGB-D camera following a subject across the area.
 
     The subject walks the diagonal of the 2 m × 3 m area (§IV.A) at 30 fps; the camera
@@ -140,8 +140,12 @@ def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
     Returns
     -------
     Scene
-        ``sensors``: ``poses`` (per-frame world→camera poses) and ``rgbd`` (colour
-        frames, depth in metres with sensor noise and holes, and truth).
+        ``sensors``: ``poses`` (per-frame world→camera poses), ``rgbd`` (colour
+        frames, depth in metres with sensor noise and holes, and truth), ``keypoints``
+        (a simulated BODY_25 detector on the colour frames, one camera) and, with
+        ``survey_frames``, ``survey``: that many frames of the empty room
+        ``(color, depth_m, R, t)`` from poses spread over it (the pre-built map of
+        seed 001 §II.B).
     """
     from gaitscope.sim import rgbd
     from gaitscope.sim.cohort import AREA_M
@@ -159,7 +163,17 @@ def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
         poses = rgbd.static_camera(motion, position_m=(centre[0] + 2.3, centre[1] - 1.8, 1.0),
                                    target_m=(centre[0], centre[1], 0.8))
     seq = rgbd.render_sequence(motion, poses, camera=camera, rng=rng, noise=noise)
-    return Scene("rgbd", trial, {"camera": camera, "poses": poses, "rgbd": seq})
+    from gaitscope.sim.detector import detect_keypoints
+
+    height = trial.subject.height_m if trial.subject is not None else 1.75
+    kp, _ = detect_keypoints(seq.joints, camera.camera((np.eye(3), np.zeros(3))),
+                             model="body25", rng=np.random.default_rng([seed, 1]),
+                             height_m=height)
+    sensors: dict[str, Any] = {"camera": camera, "poses": poses, "rgbd": seq, "keypoints": kp}
+    if survey_frames:
+        sensors["survey"] = rgbd.survey(camera, survey_frames,
+                                        rng=np.random.default_rng([seed, 2]), noise=noise)
+    return Scene("rgbd", trial, sensors)
 
 
 def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0) -> Scene:
@@ -204,6 +218,22 @@ def _npz(path: Path, **arrays: np.ndarray) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays)
+
+
+def _write_poses(path: Path, R: np.ndarray, t: np.ndarray) -> None:
+    """World → camera poses as TUM ``groundtruth.txt`` rows (camera → world:
+    ``index tx ty tz qx qy qz qw``)."""
+    from scipy.spatial.transform import Rotation
+
+    from gaitscope.io._common import atomic_path
+
+    R_cw = np.swapaxes(R, 1, 2)
+    c = -np.einsum("fij,fj->fi", R_cw, t)
+    q = Rotation.from_matrix(R_cw).as_quat()
+    rows = ["# frame tx ty tz qx qy qz qw (camera -> world)"]
+    rows += [" ".join(f"{v:.9f}" for v in (k, *c[k], *q[k])) for k in range(len(R))]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(rows) + "\n")
 
 
 def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
@@ -293,6 +323,19 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
              joints_camera_m=seq.joints.positions, joint_names=np.array(seq.joints.names),
              K=seq.camera.K)
         files += [out / "rgb", out / "depth", out / "rgbd_truth.npz"]
+        put("camera.toml", CameraRig((seq.camera.camera((np.eye(3), np.zeros(3))),)))
+        io.write(out / "keypoints", s["keypoints"])
+        files.append(out / "keypoints")
+        if "survey" in s:
+            color, depth, R, t = s["survey"]
+            folder = out / "map_frames"
+            (folder / "rgb").mkdir(parents=True, exist_ok=True)
+            (folder / "depth").mkdir(exist_ok=True)
+            for k in range(len(color)):
+                cv2.imwrite(str(folder / "rgb" / f"{k:06d}.png"), color[k])
+                write_depth_png(folder / "depth" / f"{k:06d}.png", depth[k])
+            _write_poses(folder / "poses.txt", R, t)
+            files.append(folder)
     if "pressure" in s:
         put("pressure.asf", s["pressure"])
     if "camera" in s and "rgbd" not in s:
