@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -393,6 +394,91 @@ def _mocap_people(rig, keypoints: list[Path], rate_hz: float | None, drop: Path 
                       f"{len(r.analysis.trial.events)} events → {files[0].parent}")
 
 
+def _intrinsics(path: Path):
+    from gaitscope import io
+    from gaitscope.errors import InvalidInput
+
+    rig = io.read(path)
+    if type(rig).__name__ != "CameraRig" or len(rig) < 1:
+        raise InvalidInput(f"holds a {type(rig).__name__}, not a camera calibration",
+                           source=path, field="intrinsics")
+    return rig[0]
+
+
+@app.command("rgbd-map")
+def rgbd_map(
+    color: Annotated[Path, typer.Option(help="Folder of colour frames of the room.")],
+    depth: Annotated[Path, typer.Option(help="Folder of 16-bit depth PNGs, same count.")],
+    intrinsics: Annotated[Path, typer.Option(help="Calibration TOML of the colour camera.")],
+    out: Annotated[Path, typer.Option(help="The map file to write (.npz).")] = Path("map.npz"),
+    poses: Annotated[Path | None, typer.Option(
+        help="Camera poses, one TUM row per frame (id tx ty tz qx qy qz qw, camera → "
+             "world); without it poses are chained frame to frame from the first.")] = None,
+    depth_scale: Annotated[float, typer.Option(help="Depth units per metre.")] = 1000.0,
+) -> None:
+    """Build the room's keyframe map (ORB features with 3D points, floor plane)."""
+    from gaitscope.pipelines.rgbd import build_map, read_frames, read_poses
+    from gaitscope.rgbd import save_map
+
+    cam = _intrinsics(intrinsics)
+    with console.status("building the map…"):
+        colors, depths = read_frames(color, depth, depth_scale=depth_scale)
+        known = read_poses(poses, len(colors)) if poses is not None else None
+        builder = build_map(colors, depths, cam, poses=known)
+        m = builder.map_
+        save_map(m, out)
+    floor = ("none found" if not np.isfinite(m.floor_normal).all() else
+             f"normal ({', '.join(f'{v:.3f}' for v in m.floor_normal)}), "
+             f"offset {m.floor_offset_m:.3f} m")
+    console.print(f"{len(colors)} frames → {len(m.keyframe_frames)} keyframes, "
+                  f"{len(m.points_m)} map points; floor {floor}")
+    console.print(f"wrote {out}")
+
+
+@app.command()
+def rgbd(
+    color: Annotated[Path, typer.Option(help="Folder of colour frames.")],
+    depth: Annotated[Path, typer.Option(help="Folder of 16-bit depth PNGs registered to "
+                                             "the colour camera.")],
+    intrinsics: Annotated[Path, typer.Option(help="Calibration TOML of the colour camera.")],
+    keypoints: Annotated[Path, typer.Option(help="OpenPose JSON folder of the 2D joints.")],
+    map_file: Annotated[Path | None, typer.Option(
+        "--map", help="The room's map (gaitscope rgbd-map) for a moving camera; without "
+                      "it the camera is taken as still.")] = None,
+    rate_hz: Annotated[float, typer.Option(help="Frame rate.")] = 30.0,
+    depth_scale: Annotated[float, typer.Option(help="Depth units per metre.")] = 1000.0,
+    mask: Annotated[bool, typer.Option(help="Seed 001's human mask in relocalization.")]
+    = True,
+    out: Annotated[Path, typer.Option(help="Folder for the results.")] = Path("rgbd"),
+) -> None:
+    """3D lower limb from one RGB-D camera in a fixed world frame, then the gait analysis."""
+    from gaitscope.io.openpose import read_openpose
+    from gaitscope.pipelines.rgbd import read_frames, run_rgbd, write_rgbd
+    from gaitscope.rgbd import load_map
+
+    cam = _intrinsics(intrinsics)
+    kf_map = load_map(map_file) if map_file is not None else None
+    with console.status("processing the RGB-D frames…"):
+        colors, depths = read_frames(color, depth, depth_scale=depth_scale)
+        kp = read_openpose(keypoints, rate_hz=rate_hz)
+        result = run_rgbd(colors, depths, kp, cam, keyframe_map=kf_map,
+                          mask_margin=0.1 if mask else None)
+        files = write_rgbd(result, out)
+    modes = ", ".join(f"{m} {n}" for m, n in zip(*np.unique(result.modes, return_counts=True),
+                                                  strict=True))
+    console.print(f"{len(result.modes)} frames ({modes}); {np.median(result.latency_ms):.1f} ms "
+                  f"per frame (median; localization {np.median(result.localization_ms):.1f} ms)")
+    if result.analysis is not None:
+        p = result.analysis.parameters
+        console.print(f"speed {p.speed_m_s:.3f} m/s, cadence {p.cadence_steps_min:.1f} "
+                      f"steps/min, {len(result.analysis.trial.events)} events")
+    for note in result.notes:
+        console.print(f"[yellow]note:[/] {note}")
+    console.print("files written:")
+    for f in files:
+        console.print(f"  {f}")
+
+
 @app.command()
 def simulate(
     scene: Annotated[str, typer.Option(help="stereo (seed 002), rgbd (seed 001), walkway "
@@ -425,7 +511,8 @@ def simulate(
                 progress.advance(task)
         console.print(f"wrote {total} trials (C3D: markers, true angles, events) to {out}")
         return
-    options = {"calibration_views": 12, "extrinsic_views": 10} if scene == "stereo" else {}
+    options = {"stereo": {"calibration_views": 12, "extrinsic_views": 10},
+               "rgbd": {"survey_frames": 72}}.get(scene, {})
     with console.status(f"rendering the {scene} scene…"):
         result = make_scene(scene, seed=seed, pattern=pattern, **options)
         files = write_scene(result, out)

@@ -35,7 +35,7 @@ from gaitscope.data import Camera, Keypoints2D, Motion, Trial
 from gaitscope.errors import InvalidInput
 
 __all__ = ["RGBDCapture", "CaptureFrame", "RGBDResult", "run_rgbd", "write_rgbd",
-           "floor_frame", "build_map"]
+           "floor_frame", "build_map", "read_frames", "read_poses"]
 
 _SOURCE = "pipelines.rgbd"
 
@@ -371,3 +371,52 @@ def build_map(colors: np.ndarray, depths: np.ndarray, camera: Camera, *,
 
     R, t = (None, None) if poses is None else poses
     return MapBuilder(**options).build(np.asarray(colors), np.asarray(depths), camera, R=R, t=t)
+
+
+# -- folders on disk (the CLI) ------------------------------------------------------------
+def read_frames(color_dir: str | os.PathLike[str], depth_dir: str | os.PathLike[str], *,
+                depth_scale: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
+    """A recording's colour ``(F, H, W, 3)`` uint8 and depth ``(F, H, W)`` float32 metres
+    from two folders of numbered images (16-bit depth PNGs, ``depth_scale`` units per
+    metre), matched by order; different counts or sizes are one clear error."""
+    from gaitscope.io.depth import read_depth_png
+    from gaitscope.io.video import _image_files
+    from gaitscope.io.video import read_frames as read_images
+
+    colors = read_images(color_dir)
+    files = _image_files(Path(depth_dir), "*.png")
+    if len(files) != len(colors):
+        raise InvalidInput(f"{len(files)} depth frames for {len(colors)} colour frames",
+                           source=depth_dir, field="frames")
+    depths = np.stack([read_depth_png(f, scale=depth_scale).astype(np.float32) for f in files])
+    if depths.shape[1:] != colors.shape[1:3]:
+        raise InvalidInput(f"depth frames are {depths.shape[2]}×{depths.shape[1]}, colour "
+                           f"{colors.shape[2]}×{colors.shape[1]}: register the depth to the "
+                           "colour camera first", source=depth_dir, field="size")
+    return colors, depths
+
+
+def read_poses(path: str | os.PathLike[str], n_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """World → camera poses from a TUM-style file (``id tx ty tz qx qy qz qw`` per frame,
+    camera → world, ``#`` comments), one row per frame."""
+    from scipy.spatial.transform import Rotation
+
+    from gaitscope.io._common import existing_file
+
+    p = existing_file(path)
+    try:
+        rows = np.loadtxt(p, comments="#", ndmin=2)
+    except ValueError as exc:
+        raise InvalidInput(f"not a pose table ({exc})", source=p) from None
+    if rows.shape[1] != 8 or not np.isfinite(rows).all():
+        raise InvalidInput(f"expected 8 finite numbers per row, got {rows.shape[1]}",
+                           source=p, field="rows")
+    if len(rows) != n_frames:
+        raise InvalidInput(f"{len(rows)} poses for {n_frames} frames", source=p,
+                           field="rows")
+    norm = np.linalg.norm(rows[:, 4:8], axis=1)
+    if not (np.abs(norm - 1) < 1e-3).all():
+        raise InvalidInput("quaternions are not unit length", source=p, field="qx qy qz qw")
+    R_cw = Rotation.from_quat(rows[:, 4:8]).as_matrix()
+    R = np.swapaxes(R_cw, 1, 2)
+    return R, -np.einsum("fij,fj->fi", R, rows[:, 1:4])
