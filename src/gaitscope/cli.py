@@ -394,6 +394,31 @@ def _mocap_people(rig, keypoints: list[Path], rate_hz: float | None, drop: Path 
                       f"{len(r.analysis.trial.events)} events → {files[0].parent}")
 
 
+@app.command()
+def keypoints(
+    video: Annotated[Path, typer.Argument(help="A video file or a folder of images.")],
+    out: Annotated[Path, typer.Option(help="OpenPose JSON folder to write.")]
+    = Path("keypoints"),
+    rate_hz: Annotated[float | None, typer.Option(
+        help="Frame rate (default: the video's; 30 for an image folder).")] = None,
+) -> None:
+    """2D pose keypoints of a video with MediaPipe Pose (offline; the [pose] extra)."""
+    from gaitscope import io
+    from gaitscope.detect.pose import MediaPipePose, detect_frames
+    from gaitscope.io.video import iter_frames, video_info
+
+    rate = rate_hz if rate_hz is not None else \
+        (30.0 if video.is_dir() else video_info(video).rate_hz)
+    backend = MediaPipePose()
+    with console.status("detecting…"):
+        kp = detect_frames(backend, iter_frames(video), rate_hz=rate,
+                           camera_name=video.stem if video.is_file() else video.name)
+        backend.close()
+        io.write(out, kp)
+    seen = np.isfinite(kp.xy[0, :, :, 0]).any(axis=1).mean()
+    console.print(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out}")
+
+
 def _intrinsics(path: Path):
     from gaitscope import io
     from gaitscope.errors import InvalidInput
