@@ -76,8 +76,14 @@ def main() -> int:
                                     dropout_fraction=0.0, swap_fraction=0.0)
         runs = {"detector, with mask": (kp, dict(mask_margin=0.1)),
                 "detector, without mask": (kp, dict(mask_margin=None)),
-                "exact 2D joints, with mask": (exact, dict(mask_margin=0.1))} if moving else \
-            {"detector": (kp, {}), "exact 2D joints": (exact, {})}
+                "detector, without mask, bone repair": (kp, dict(mask_margin=None,
+                                                                  repair_bones=True)),
+                "exact 2D joints, without mask": (exact, dict(mask_margin=None)),
+                "exact 2D joints, without mask, bone repair": (exact, dict(
+                    mask_margin=None, repair_bones=True))} if moving else \
+            {"detector": (kp, {}), "detector, bone repair": (kp, dict(repair_bones=True)),
+             "exact 2D joints": (exact, {}),
+             "exact 2D joints, bone repair": (exact, dict(repair_bones=True))}
         for run_label, (keypoints, opts) in runs.items():
             t0 = time.perf_counter()
             r = run_rgbd(seq.color, seq.depth_m, keypoints, cam, keyframe_map=kf_map, **opts)

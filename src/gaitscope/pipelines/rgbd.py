@@ -270,7 +270,8 @@ class RGBDResult:
 
 def run_rgbd(colors: np.ndarray | Iterable[np.ndarray], depths: np.ndarray | Iterable,
              keypoints: Keypoints2D, camera: Camera, *, keyframe_map=None,
-             analyze: bool = True, smooth: bool = True, **options) -> RGBDResult:
+             analyze: bool = True, smooth: bool = True, repair_bones: bool = False,
+             **options) -> RGBDResult:
     """Run :class:`RGBDCapture` over a recording and analyse the walk.
 
     Parameters
@@ -287,6 +288,11 @@ def run_rgbd(colors: np.ndarray | Iterable[np.ndarray], depths: np.ndarray | Ite
         Run the analysis core (events, spatiotemporal parameters, angles).
     smooth
         Replace the causal (streaming) Kalman estimates by the RTS-smoothed ones.
+    repair_bones
+        Move joints that break the recording's bone lengths along their camera rays
+        (:func:`gaitscope.rgbd.bones.repair_with_bones`: a joint hidden behind the other
+        leg takes the occluder's depth).  On the twin it shortens the error's tail and
+        raises the median with a noisy detector (``bench/rgbd_twin.py``).
     options
         Passed to :class:`RGBDCapture`.
     """
@@ -308,14 +314,27 @@ def run_rgbd(colors: np.ndarray | Iterable[np.ndarray], depths: np.ndarray | Ite
     names, rate = keypoints.names, keypoints.rate_hz
     raw = Motion(np.stack([f.raw_m for f in frames]), names, rate, "world")
     joints = Motion(np.stack([f.joints_m for f in frames]), names, rate, "world")
+    depth = np.stack([f.depth_m for f in frames])
+    R_all = np.stack([f.camera_R for f in frames])
+    t_all = np.stack([f.camera_t for f in frames])
+    if repair_bones:
+        import dataclasses
+
+        from gaitscope.rgbd.bones import repair_with_bones
+
+        raw_c = np.einsum("fij,fpj->fpi", R_all, raw.positions) + t_all[:, None]
+        rep_c, _ = repair_with_bones(raw_c, names)
+        raw = dataclasses.replace(raw, positions=np.einsum("fji,fpj->fpi", R_all,
+                                                           rep_c - t_all[:, None]))
+        depth = rep_c[..., 2]
+        if not smooth or cap.tracker_ is None:
+            joints = raw
     if smooth and cap.tracker_ is not None:
         # the whole recording is at hand: the RTS smoother removes the causal filter's lag
-        depth = np.stack([f.depth_m for f in frames])
         conf = np.where(np.isfinite(raw.positions).all(axis=-1), keypoints.confidence[0], np.nan)
         joints = cap.tracker_.smooth(raw, confidence=conf, depth_m=depth).smoothed_
     res = RGBDResult(Trial(joints, meta={"source": "gaitscope.pipelines.rgbd"}), raw,
-                     np.stack([f.camera_R for f in frames]),
-                     np.stack([f.camera_t for f in frames]),
+                     R_all, t_all,
                      np.array([f.mode for f in frames]), np.array([f.n_inliers for f in frames]),
                      np.array([f.latency_ms for f in frames]),
                      np.array([f.localization_ms for f in frames]))
