@@ -30,6 +30,16 @@ app = typer.Typer(
 console = Console()
 
 
+def _add_subcommands() -> None:
+    from gaitscope.classify.cli import classify_app
+
+    app.add_typer(classify_app, name="classify",
+                  help="Abnormal-gait recognition (seed 001): train, evaluate, predict.")
+
+
+_add_subcommands()
+
+
 def _version(value: bool) -> None:
     if value:
         console.print(f"gaitscope {__version__}")

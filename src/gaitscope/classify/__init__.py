@@ -1,4 +1,69 @@
-"""Abnormal-gait recognition (seed 001 §III).
+"""Abnormal-gait recognition (seed 001 §III.C, §IV.D).
 
-Angle-histogram features, SVM, BiLSTM and the evaluation protocols.
+Angle-histogram features, SVM, BiLSTM, the baselines of refs. [7] and [11], and the
+evaluation protocols (intra-subject, LOSO, cross-subject).  Needs the ``[ml]`` extra
+(scikit-learn; PyTorch for the BiLSTM, imported only when one is fitted or loaded);
+folds on a cluster need ``[dist]``.
+
+Sequence inputs are ``X[n_samples, n_frames, n_features]`` radians, *cycle-stacked*:
+each sample's gait cycles one after the other, each followed by one all-NaN row
+(:mod:`gaitscope.classify.features`).
+
+The names below are loaded on first use, so that importing the package (as the
+command line does to register ``gaitscope classify``) does not import scikit-learn.
 """
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "AngleHistogram": "gaitscope.classify.features",
+    "BiLSTMClassifier": "gaitscope.classify.bilstm",
+    "EST_PIPELINE": "gaitscope.classify.est",
+    "FOUR_CLASSES": "gaitscope.classify.dataset",
+    "Fold": "gaitscope.classify.protocols",
+    "GaitDataset": "gaitscope.classify.dataset",
+    "HistogramSVC": "gaitscope.classify.svm",
+    "METHODS": "gaitscope.classify.methods",
+    "PROTOCOLS": "gaitscope.classify.protocols",
+    "ProtocolResult": "gaitscope.classify.protocols",
+    "SEVEN_ANGLES": "gaitscope.classify.baselines",
+    "STEP_FEATURES": "gaitscope.classify.baselines",
+    "StepSVC": "gaitscope.classify.baselines",
+    "angle_histograms": "gaitscope.classify.features",
+    "build_dataset": "gaitscope.classify.dataset",
+    "dask_client": "gaitscope.classify.protocols",
+    "diagonal_rig": "gaitscope.classify.est",
+    "evaluate": "gaitscope.classify.protocols",
+    "folder_dataset": "gaitscope.classify.dataset",
+    "gait_cycles": "gaitscope.classify.features",
+    "load_model": "gaitscope.classify.persist",
+    "make_method": "gaitscope.classify.methods",
+    "method_input": "gaitscope.classify.methods",
+    "parse_trial_name": "gaitscope.classify.dataset",
+    "protocol_folds": "gaitscope.classify.protocols",
+    "reconstruct_markerless": "gaitscope.classify.est",
+    "sample_features": "gaitscope.classify.dataset",
+    "save_model": "gaitscope.classify.persist",
+    "seven_angles": "gaitscope.classify.baselines",
+    "split_cycles": "gaitscope.classify.features",
+    "stack_cycles": "gaitscope.classify.features",
+    "step_features": "gaitscope.classify.baselines",
+    "twin_datasets": "gaitscope.classify.dataset",
+    "twin_est_motion": "gaitscope.classify.est",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'gaitscope.classify' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

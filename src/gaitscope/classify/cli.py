@@ -1,0 +1,205 @@
+"""``gaitscope classify train|evaluate|predict``: a typer sub-app over :mod:`gaitscope.classify`.
+
+The main CLI registers it with ``app.add_typer(classify_app, name="classify")``; errors
+raised here are :class:`~gaitscope.errors.GaitscopeError`, which the main CLI turns into
+one line.  Inputs are a folder of C3D trials named ``S01_normal_01.c3d`` … (``gaitscope
+simulate --scene cohort``) or a feature cache ``.npz`` (:meth:`GaitDataset.save`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import Progress
+
+from gaitscope.errors import InvalidInput
+
+__all__ = ["classify_app"]
+
+classify_app = typer.Typer(
+    name="classify",
+    help="Abnormal-gait recognition (seed 001): SVM and BiLSTM on joint-angle features.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+
+_Method = Annotated[str, typer.Option(help="svm, bilstm, svm-7 (ref. [7]) or bilstm-11 "
+                                           "(ref. [11]).")]
+_Classes = Annotated[str, typer.Option(help="six (all patterns, Table III) or four (normal, "
+                                            "in/out-toeing, drop foot: Table IV).")]
+_Hidden = Annotated[int, typer.Option(help="BiLSTM units per direction (seed: 512).")]
+_Epochs = Annotated[int, typer.Option(help="BiLSTM epochs (seed: 100).")]
+_Period = Annotated[int, typer.Option(help="BiLSTM epochs between learning-rate drops "
+                                           "(seed: 20).")]
+_Seed = Annotated[int, typer.Option(help="Random seed (splits and network).")]
+_Batch = Annotated[int, typer.Option(help="BiLSTM mini-batch of cycles (seed: 16).")]
+_Rate = Annotated[float, typer.Option(help="BiLSTM initial learning rate (seed: 0.001).")]
+_Device = Annotated[str, typer.Option(help="BiLSTM PyTorch device (cpu, cuda).")]
+
+
+def _dataset(path: Path, *, labelled: bool = True):
+    from gaitscope.classify.dataset import GaitDataset, folder_dataset
+
+    if path.suffix.lower() == ".npz":
+        return GaitDataset.load(path)
+    if not path.exists():
+        raise InvalidInput("no such file or folder", source=path)
+    n = len(list(path.glob("*.c3d"))) if path.is_dir() else 1
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("reading trials and extracting features", total=n)
+        return folder_dataset(path, labelled=labelled,
+                              on_item=lambda: progress.advance(task))
+
+
+def _task(ds, classes: str):
+    from gaitscope.classify.dataset import FOUR_CLASSES
+
+    if classes == "six":
+        return ds
+    if classes == "four":
+        return ds.subset(list(FOUR_CLASSES))
+    raise InvalidInput(f"expected six or four, got {classes!r}", source="classify",
+                       field="--classes")
+
+
+def _options(method: str, seed: int, **bilstm) -> dict:
+    return {**bilstm, "random_state": seed} if method.startswith("bilstm") else {}
+
+
+def _write_json(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(obj, f, indent=2)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+@classify_app.command()
+def train(
+    data: Annotated[Path, typer.Argument(help="Folder of C3D trials, or a feature .npz.")],
+    out: Annotated[Path, typer.Option(help="Model file to write.")] = Path("model.joblib"),
+    method: _Method = "svm",
+    classes: _Classes = "six",
+    hidden_size: _Hidden = 512,
+    epochs: _Epochs = 100,
+    drop_period: _Period = 20,
+    batch_size: _Batch = 16,
+    learning_rate: _Rate = 1e-3,
+    device: _Device = "cpu",
+    seed: _Seed = 0,
+) -> None:
+    """Train one recogniser on every trial and save it."""
+    from gaitscope.classify.methods import make_method, method_input
+    from gaitscope.classify.persist import save_model
+
+    ds = _task(_dataset(data), classes)
+    model = make_method(method, **_options(
+        method, seed, hidden_size=hidden_size, n_epochs=epochs, lr_drop_period=drop_period,
+        batch_size=batch_size, learning_rate=learning_rate, device=device))
+    with console.status(f"training {method} on {len(ds)} trials…"):
+        model.fit(method_input(ds, method), ds.y)
+    save_model(model, out, meta={"method": method, "classes": [str(c) for c in model.classes_],
+                                 "source": ds.source, "n_train": len(ds)})
+    console.print(f"{method} trained on {len(ds)} trials ({len(ds.dropped)} left out) → {out}")
+
+
+@classify_app.command()
+def evaluate(
+    data: Annotated[Path, typer.Argument(help="Folder of C3D trials, or a feature .npz.")],
+    out: Annotated[Path, typer.Option(help="JSON of results to write.")] = Path("results.json"),
+    method: _Method = "svm",
+    protocol: Annotated[str, typer.Option(help="intra, loso, cross or all.")] = "all",
+    classes: _Classes = "six",
+    repeats: Annotated[int, typer.Option(help="Random splits of intra and cross (seed: 50).")]
+    = 50,
+    hidden_size: _Hidden = 512,
+    epochs: _Epochs = 100,
+    drop_period: _Period = 20,
+    batch_size: _Batch = 16,
+    learning_rate: _Rate = 1e-3,
+    device: _Device = "cpu",
+    seed: _Seed = 0,
+    scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address: run the "
+                                                       "folds on that cluster.")] = None,
+    local_cluster: Annotated[int, typer.Option(help="Run the folds on a Dask LocalCluster "
+                                                    "of this many workers (0: serial).")] = 0,
+) -> None:
+    """Accuracy (mean ± SD) and confusion matrix under seed 001's protocols."""
+    from gaitscope.classify.methods import make_method, method_input
+    from gaitscope.classify.protocols import PROTOCOLS, dask_client
+    from gaitscope.classify.protocols import evaluate as run
+
+    protocols = PROTOCOLS if protocol == "all" else (protocol,)
+    if any(p not in PROTOCOLS for p in protocols):
+        raise InvalidInput(f"expected one of {PROTOCOLS} or all, got {protocol!r}",
+                           source="classify evaluate", field="--protocol")
+    ds = _task(_dataset(data), classes)
+    model = make_method(method, **_options(
+        method, seed, hidden_size=hidden_size, n_epochs=epochs, lr_drop_period=drop_period,
+        batch_size=batch_size, learning_rate=learning_rate, device=device))
+    client = None
+    if scheduler or local_cluster:
+        client = dask_client(scheduler, n_workers=local_cluster or None)
+    results = {"method": method, "classes": classes, "source": ds.source,
+               "n_samples": len(ds), "dropped": list(ds.dropped),
+               "params": {k: str(v) for k, v in model.get_params().items()}, "protocols": {}}
+    try:
+        with Progress(console=console) as progress:
+            for p in protocols:
+                task = progress.add_task(f"{method} · {p}", total=None)
+                r = run(model, method_input(ds, method), ds.y, ds.subjects, p,
+                        n_repeats=repeats, seed=seed, client=client,
+                        on_fold=lambda k, n, t=task: progress.update(t, completed=k, total=n))
+                results["protocols"][p] = r.as_dict()
+                console.print(f"{method} {p}: {100 * r.mean:.2f} ± {100 * r.sd:.2f} % "
+                              f"({r.n_folds} folds, {r.time_s:.1f} s)")
+    finally:
+        if client is not None:
+            client.close()
+    _write_json(out, results)
+    console.print(f"results → {out}")
+
+
+@classify_app.command()
+def predict(
+    model_file: Annotated[Path, typer.Argument(help="Model file from `classify train`.")],
+    data: Annotated[Path, typer.Argument(help="C3D trial, folder of them, or feature .npz.")],
+    out: Annotated[Path, typer.Option(help="JSON of predictions.")] = Path("predictions.json"),
+) -> None:
+    """Predict the gait pattern of each trial."""
+    from gaitscope.classify.methods import METHODS, method_input
+    from gaitscope.classify.persist import load_model
+
+    model, meta = load_model(model_file)
+    method = meta.get("method")
+    if method not in METHODS:
+        raise InvalidInput(f"the model file names no known method ({method!r})",
+                           source=model_file, field="meta.method")
+    ds = _dataset(data, labelled=False)
+    pred = model.predict(method_input(ds, method))
+    rows = [{"trial": str(i), "predicted": str(p), "label": str(t) or None}
+            for i, p, t in zip(ds.ids, pred, ds.y, strict=True)]
+    known = [r for r in rows if r["label"]]
+    summary = {"model": str(model_file), "method": method, "predictions": rows,
+               "dropped": list(ds.dropped)}
+    if known:
+        hits = sum(r["label"] == r["predicted"] for r in known)
+        summary["accuracy_pct"] = 100.0 * hits / len(known)
+    _write_json(out, summary)
+    for r in rows:
+        console.print(f"{r['trial']}: {r['predicted']}")
+    if known:
+        console.print(f"accuracy on the {len(known)} labelled trials: "
+                      f"{summary['accuracy_pct']:.1f} %")
