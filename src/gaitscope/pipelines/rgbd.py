@@ -197,9 +197,7 @@ class RGBDCapture:
         xy = np.asarray(keypoints_frame[0], dtype=float)
         t1 = time.perf_counter()
         if self.localizer_ is None:
-            R, t = self._static_pose(self.stream_.depth_filter_.last_raw_m_
-                                     if hasattr(self.stream_.depth_filter_, "last_raw_m_")
-                                     else self._as_metres(depth))
+            R, t = self._static_pose(self._as_metres(depth))
             mode, inliers = "static", 0
         else:
             mask = None
@@ -301,13 +299,12 @@ def run_rgbd(colors: np.ndarray | Iterable[np.ndarray], depths: np.ndarray | Ite
                            field="keypoints")
     cap = RGBDCapture(camera, keypoints.names, keyframe_map=keyframe_map,
                       rate_hz=keypoints.rate_hz, **options)
+    cap.reset()
     frames = []
     for k, (color, depth) in enumerate(zip(colors, depths, strict=False)):
         if k >= keypoints.n_frames:
             break
-        kp = (keypoints.xy[0, k], keypoints.confidence[0, k])
-        frames.append(cap.process(color, depth, kp) if k else next(cap.run([(color, depth,
-                                                                             kp)])))
+        frames.append(cap.process(color, depth, (keypoints.xy[0, k], keypoints.confidence[0, k])))
     if len(frames) != keypoints.n_frames:
         raise InvalidInput(f"{len(frames)} colour/depth frames for {keypoints.n_frames} "
                            "frames of keypoints", source=_SOURCE, field="frames")
