@@ -1,0 +1,92 @@
+"""Least-squares bone lengths over a pass (beyond seed 000): analytic and twin truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitscope.errors import InvalidInput
+from gaitscope.sim import walkway as ww
+from gaitscope.sim.scenes import walkway_lab
+from gaitscope.tactile import bone_fit as bf
+from gaitscope.tactile import skeleton as sk
+
+from .test_skeleton import LEN, _analytic_scene
+
+
+def test_exact_model_scene_is_recovered():
+    # seed 000's assumptions hold exactly; one body (rigid widths) translated along the
+    # walk and in depth; O1 (X, Y, Z) → walkway-like (−X, −Z, Y)
+    base, _, _ = _analytic_scene(1, np.random.default_rng(4))
+    rng = np.random.default_rng(5)
+    joints = base + np.column_stack([rng.uniform(-0.8, 0.8, 12), np.zeros(12),
+                                     rng.uniform(-0.3, 0.3, 12)])[:, None]
+    w = np.stack([-joints[..., 0], -joints[..., 2], joints[..., 1]], -1)[:, :12]
+    rays = w / w[..., 1:2]                         # camera-z depth = −Z = walkway y here
+    foot = np.array([0.12, 0.0, -0.06])            # M in the ankle's plane, rigid
+    m = w[:, 10:12] + foot
+    fit = bf.PassBoneFit().fit(rays, np.zeros(3), m)
+    got = dict(zip(bf.LENGTH_NAMES, fit.lengths_m_, strict=True))
+    for bone in ("shank", "thigh", "forearm", "upper_arm"):
+        assert got[bone] == pytest.approx(LEN[bone], abs=1e-6)
+    assert got["foot"] == pytest.approx(np.linalg.norm(foot), abs=1e-6)
+    np.testing.assert_allclose(fit.joints_, w, atol=1e-5)
+
+
+def _twin_pass(step=6):
+    scene = walkway_lab(seed=0)
+    motion, truth, walkway = (scene.trial.motion, scene.sensors["pressure_truth"],
+                              scene.sensors["walkway"])
+    cam = ww.walkway_camera(walkway, misalignment_deg=2.0, rng=np.random.default_rng(5))
+    idx = np.arange(0, motion.n_frames, step)
+    t = motion.times_s[idx]
+    lab = np.stack([motion[n][idx] for n in sk.JOINTS_2D], 1)
+    m = np.full((len(idx), 2, 3), np.nan)
+    for s in truth.steps:   # M known while the forefoot carries the step's peak
+        near = np.abs(t - s.peak_s) < 0.021
+        m[near, "RL".index(s.side)] = [*s.m_m, 0.0]
+    rays, centre = bf.walkway_rays(cam, ww.frame_corner_pixels(cam, walkway),
+                                   cam.project(lab))
+    wk = np.concatenate([walkway.to_walkway(lab), lab[..., 2:]], -1)
+    return rays, centre, m, wk, cam, walkway, motion
+
+
+def test_walkway_rays_recover_the_camera_without_adjustment():
+    rays, centre, _, wk, cam, walkway, _ = _twin_pass(20)
+    np.testing.assert_allclose(centre, [*walkway.to_walkway(cam.center), cam.center[2]],
+                               atol=1e-6)
+    depth = (wk - centre) @ cam.R[2]               # camera-z of the true joints
+    np.testing.assert_allclose(centre + depth[..., None] * rays, wk, atol=1e-6)
+
+
+# measured (walkway_lab(seed=0), every 6th frame of 100 Hz = 59 frames, exact keypoints,
+# camera misaligned by N(0, 2°) — eq. (2) broken): errors mm shank +1.8, thigh −1.8,
+# foot −0.3, forearm −2.4, upper arm −4.7, trunk −3.7, shoulder width +0.1, hip width
+# +16.2 (the swing-plane prior pulls the hips out to the feet's planes)
+TOL_MM = {"shank": 3.0, "thigh": 3.0, "foot": 2.0, "forearm": 4.0, "upper_arm": 6.0,
+          "trunk": 5.0, "shoulder_width": 4.0, "hip_width": 20.0}
+
+
+def test_twin_pass_bone_lengths():
+    rays, centre, m, wk, _, _, motion = _twin_pass()
+    fit = bf.PassBoneFit().fit(rays, centre, m)
+    ix = {n: k for k, n in enumerate(sk.JOINTS_2D)}
+    true = {b: np.linalg.norm(wk[:, ix[a]] - wk[:, ix[c]], axis=-1).mean()
+            for b, (a, c) in sk.BONES.items() if b != "trunk"}
+    true["trunk"] = np.linalg.norm(wk[:, 0:2].mean(1) - wk[:, 6:8].mean(1), axis=-1).mean()
+    true["foot"] = np.linalg.norm(motion["ankle_r"] - motion["toe_r"], axis=-1).mean()
+    for k, name in enumerate(bf.LENGTH_NAMES):
+        assert abs(fit.lengths_m_[k] - true[name]) * 1e3 < TOL_MM[name], name
+    assert np.isfinite(fit.lengths_sd_m_).all() and (fit.lengths_sd_m_ > 0).all()
+    assert (fit.lengths_sd_m_ < 0.01).all()
+
+
+def test_invalid_inputs_raise():
+    with pytest.raises(InvalidInput):
+        bf.PassBoneFit().fit(np.ones((3, 11, 3)), np.zeros(3), np.zeros((3, 2, 3)))
+    with pytest.raises(InvalidInput):
+        bf.PassBoneFit().fit(np.ones((3, 12, 3)), np.zeros(3), np.full((3, 2, 3), np.nan))
+    with pytest.raises(InvalidInput):
+        bf.PassBoneFit().fit(np.ones((3, 12, 3)), np.zeros(2), np.zeros((3, 2, 3)))
+    with pytest.raises(InvalidInput):
+        bf.walkway_rays("camera", np.zeros((4, 2)), np.zeros((1, 2)))
