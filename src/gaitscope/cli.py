@@ -429,6 +429,69 @@ def keypoints(
     console.print(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out}")
 
 
+@app.command()
+def walkway(
+    pressure: Annotated[Path, typer.Option(help="The walkway's pressure export (.asf).")],
+    camera: Annotated[Path, typer.Option(help="Calibration TOML of the camera facing it.")],
+    corners: Annotated[Path, typer.Option(
+        help="JSON of the frame corners in the image: {\"a\": [u, v], \"b\": …, \"c\": …, "
+             "\"d\": …} pixels.")],
+    keypoints: Annotated[Path | None, typer.Option(
+        help="OpenPose JSON folder of the camera's 2D joints.")] = None,
+    video: Annotated[Path | None, typer.Option(
+        help="Or the camera's video (2D joints by MediaPipe, the [pose] extra).")] = None,
+    rate_hz: Annotated[float, typer.Option(help="Camera frame rate.")] = 30.0,
+    side: Annotated[str, typer.Option(help="R: camera on the walker's right; L: left.")]
+    = "R",
+    out: Annotated[Path, typer.Option(help="Folder for bones.json.")] = Path("walkway"),
+) -> None:
+    """Bone lengths from one camera fused with a pressure walkway (seed 000)."""
+    import json
+
+    from gaitscope import io
+    from gaitscope.errors import InvalidInput
+    from gaitscope.pipelines.walkway import run_walkway, write_walkway
+
+    if (keypoints is None) == (video is None):
+        raise InvalidInput("give either --keypoints or --video", source="walkway",
+                           field="keypoints")
+    cam = _intrinsics(camera)
+    try:
+        doc = json.loads(corners.read_text())
+        px = np.array([doc[k] for k in "abcd"], dtype=float)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InvalidInput(f"expected corners a, b, c, d as [u, v] ({exc})", source=corners,
+                           field="corners") from None
+    mat = io.read(pressure)
+    with console.status("fusing the walkway and the camera…"):
+        if keypoints is not None:
+            from gaitscope.io.openpose import read_openpose
+
+            kp = read_openpose(keypoints, rate_hz=rate_hz)
+        else:
+            from gaitscope.detect.pose import MediaPipePose, detect_frames
+            from gaitscope.io.video import iter_frames
+
+            kp = detect_frames(MediaPipePose(), iter_frames(video), rate_hz=rate_hz)
+        result = run_walkway(mat, kp, cam, px, side=side)
+        files = write_walkway(result, out)
+    console.print(f"T1 = {result.t1_s:.3f} s (walkway time of the first camera frame); "
+                  f"eq. (2) deviation {100 * result.eq2_deviation:.2f} %; "
+                  f"{len(result.steps)} steps, {len(result.frames)} equal-load frames")
+    table = Table(title="bone lengths (seed 000's method, median over frames)",
+                  title_justify="left")
+    table.add_column("bone")
+    table.add_column("mm", justify="right")
+    for bone, v in result.paper_lengths_m.items():
+        table.add_row(bone.replace("_", " "), "—" if not np.isfinite(v) else f"{1e3 * v:.1f}")
+    console.print(table)
+    for note in result.notes:
+        console.print(f"[yellow]note:[/] {note}")
+    console.print("files written:")
+    for f in files:
+        console.print(f"  {f}")
+
+
 def _intrinsics(path: Path):
     from gaitscope import io
     from gaitscope.errors import InvalidInput

@@ -1,0 +1,215 @@
+"""One camera facing a pressure walkway: an individual skeleton and its bone lengths
+(seed 000).
+
+Steps: the walkway's footprints (steps, the pressure peak M of each, the moments of
+equal load); temporal fusion (the camera frames of those moments, T1); spatial fusion
+(the frame image against eq. 2, γ ratios, M → camera coordinates, eq. 6); the paper's
+skeleton geometry at each equal-load frame (eqs. 3, 7–13, hips and shoulders from their
+keypoints' directions); and, beyond the paper, the least-squares bone lengths over the
+whole pass (:class:`~gaitscope.tactile.PassBoneFit`), which needs no camera position
+adjustment.
+
+The walkway's frame is ``frame_size_m`` (seed 000: 2035 × 455 mm) with the sensing area
+centred in it unless ``sensing_offset_m`` is given.  The camera stands on the walker's
+right (``side="R"``: the subject crosses the image left to right) or left.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gaitscope.data import Camera, Keypoints2D, Pressure
+from gaitscope.errors import InvalidInput
+
+__all__ = ["WalkwayResult", "run_walkway", "write_walkway"]
+
+_SOURCE = "pipelines.walkway"
+
+
+@dataclass
+class WalkwayResult:
+    """What :func:`run_walkway` found.
+
+    Attributes
+    ----------
+    t1_s
+        Walkway time of the camera's first frame (temporal fusion).
+    eq2_deviation
+        Largest relative gap between eq. (2)'s four ratios (0: the camera is adjusted).
+    gammas
+        ``(γa, γb, γc)`` of eqs. (4)–(5).
+    frames
+        Camera frames of the equal-load moments used by the paper's method.
+    paper_lengths_m
+        Bone → median over those frames, the paper's method.
+    paper_per_frame_m
+        Bone → ``(frames,)`` lengths.
+    fit_lengths_m, fit_sd_m
+        Bone → least-squares length and its standard deviation (``None`` when skipped).
+    steps
+        The walkway's steps: side, start, end, M (walkway metres).
+    notes
+        Warnings.
+    """
+
+    t1_s: float
+    eq2_deviation: float
+    gammas: tuple[float, float, float]
+    frames: np.ndarray
+    paper_lengths_m: dict[str, float]
+    paper_per_frame_m: dict[str, np.ndarray]
+    fit_lengths_m: dict[str, float] | None
+    fit_sd_m: dict[str, float] | None
+    steps: list[dict]
+    notes: list[str] = field(default_factory=list)
+
+
+def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
+    missing = [n for n in names if n not in keypoints.names]
+    if missing:
+        raise InvalidInput(f"the keypoints lack {', '.join(missing)}", source=_SOURCE,
+                           field="keypoints")
+    return keypoints.xy[0][:, [keypoints.names.index(n) for n in names]]
+
+
+def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
+                corners_px: np.ndarray, *, frame_size_m: tuple[float, float] = (2.035, 0.455),
+                sensing_offset_m: tuple[float, float] | None = None, focal_m: float = 0.027,
+                side: str = "R", fit_pass: bool = False, pass_step: int = 2) -> WalkwayResult:
+    """Bone lengths of the subject who crossed the walkway.
+
+    Parameters
+    ----------
+    pressure
+        The walkway recording ``(frames, rows, cols)`` kPa, rows along the walk.
+    keypoints
+        One camera's 2D joints (canonical names with heels, toes, hips, knees, ankles,
+        shoulders, elbows, wrists, e.g. BODY_25), on the camera's own clock.
+    camera
+        The camera's intrinsics (pose unused).
+    corners_px
+        Frame corners a', b', c', d' in the image, ``(4, 2)`` pixels.
+    frame_size_m, sensing_offset_m
+        The walkway frame and the sensing area's corner in it (default centred).
+    focal_m
+        The lens' focal length in metres (seed 000: 27 mm), for the image-plane units.
+    side
+        ``"R"`` (camera on the walker's right) or ``"L"``.
+    fit_pass, pass_step
+        Also run the least-squares fit on every ``pass_step``-th camera frame.  Off by
+        default: on the twin it meets ±2 mm for the legs with the true M timing
+        (``bench/walkway_twin.py``), but fed with estimated M points and T1 it has not
+        yet converged (minutes, and lengths off by decimetres) — work in progress.
+    """
+    from gaitscope.tactile import (
+        JOINTS_2D,
+        LENGTH_NAMES,
+        FootprintAnalysis,
+        PassBoneFit,
+        TemporalFusion,
+        WalkwaySkeleton,
+        eq2_deviation,
+        frame_gammas,
+        image_coordinates,
+        walkway_rays,
+        walkway_to_camera,
+    )
+
+    if side not in ("R", "L"):
+        raise InvalidInput(f"expected 'R' or 'L', got {side!r}", source=_SOURCE, field="side")
+    if not isinstance(keypoints, Keypoints2D) or keypoints.n_cameras != 1:
+        raise InvalidInput("expected the 2D keypoints of one camera", source=_SOURCE,
+                           field="keypoints")
+    corners_px = np.asarray(corners_px, dtype=float)
+    if corners_px.shape != (4, 2) or not np.isfinite(corners_px).all():
+        raise InvalidInput(f"expected (4, 2) finite pixels, got {corners_px.shape}",
+                           source=_SOURCE, field="corners")
+    L, W = (float(v) for v in frame_size_m)
+    if sensing_offset_m is None:
+        rows, cols = pressure.kpa.shape[1:]
+        pr, pc = np.broadcast_to(np.asarray(pressure.pitch_m, float), (2,))
+        sensing_offset_m = ((L - rows * pr) / 2, (W - cols * pc) / 2)
+    notes: list[str] = []
+    fa = FootprintAnalysis(sensing_offset_m=tuple(sensing_offset_m)).fit(pressure)
+    tf = TemporalFusion().fit(keypoints, fa.equal_load_s_)
+    rate = keypoints.rate_hz
+    # camera frames of the equal-load moments, and the two feet's M then
+    size = np.array([L, W])
+    frames, m_walkway = [], []
+    for t in fa.equal_load_s_:
+        k = int(round((t - tf.offset_s_) * rate))
+        on = {s.side: s.m_m for s in fa.steps_ if s.start_s <= t <= s.end_s}
+        if 0 <= k < keypoints.n_frames and {"R", "L"} <= set(on):
+            frames.append(k)
+            m = np.array([on["R"], on["L"]])
+            m_walkway.append(m if side == "R" else size - m)
+    if not frames:
+        raise InvalidInput("no equal-load moment falls within the camera's recording with "
+                           "both feet on the walkway", source=_SOURCE, field="keypoints")
+    frames = np.array(frames)
+    corners = image_coordinates(camera, corners_px, focal_m=focal_m)
+    dev = float(eq2_deviation(corners))
+    if dev > 0.02:
+        notes.append(f"the frame image breaks eq. (2) by {100 * dev:.1f} %: the camera is not "
+                     "adjusted as seed 000 needs; trust the least-squares lengths")
+    g = frame_gammas(corners, length_m=L)
+    m_o1 = walkway_to_camera(np.array(m_walkway), corners, g, focal_m=focal_m, length_m=L,
+                             width_m=W)
+    uv = _uv(keypoints, JOINTS_2D)
+    image = image_coordinates(camera, uv[frames], focal_m=focal_m)
+    if side == "L":                      # the paper's right = the near side
+        swap = np.arange(12).reshape(6, 2)[:, ::-1].ravel()
+        image, m_o1 = image[:, swap], m_o1[:, ::-1]
+    sk = WalkwaySkeleton(focal_m, proximal="keypoints").solve(image, m_o1)
+    per_frame = {b: np.asarray(v) for b, v in sk.bone_lengths_m_.items()}
+    paper = {b: float(np.nanmedian(v)) if np.isfinite(v).any() else float("nan")
+             for b, v in per_frame.items()}
+    fit_l = fit_sd = None
+    if fit_pass:
+        idx = np.arange(0, keypoints.n_frames, max(1, int(pass_step)))
+        idx = idx[np.isfinite(uv[idx]).all(axis=(1, 2))]
+        if len(idx) < 5:
+            notes.append("fewer than 5 frames show every joint: no least-squares fit")
+        else:
+            t = tf.camera_to_walkway_s(idx)
+            m = np.full((len(idx), 2, 3), np.nan)
+            for s in fa.steps_:                    # M at the frame nearest each peak
+                xy = s.m_m if side == "R" else size - s.m_m
+                k = int(np.argmin(np.abs(t - s.peak_s)))
+                if abs(t[k] - s.peak_s) <= pass_step / rate:
+                    m[k, "RL".index(s.side)] = [*xy, 0.0]
+            rays, centre = walkway_rays(camera, corners_px, uv[idx], length_m=L, width_m=W)
+            fit = PassBoneFit().fit(rays, centre, m)
+            fit_l = dict(zip(LENGTH_NAMES, map(float, fit.lengths_m_), strict=True))
+            fit_sd = dict(zip(LENGTH_NAMES, map(float, fit.lengths_sd_m_), strict=True))
+    steps = [{"side": s.side, "start_s": float(s.start_s), "end_s": float(s.end_s),
+              "m_m": [float(v) for v in s.m_m]} for s in fa.steps_]
+    return WalkwayResult(float(tf.offset_s_), dev, tuple(float(v) for v in g), frames, paper,
+                         per_frame, fit_l, fit_sd, steps, notes)
+
+
+def write_walkway(result: WalkwayResult, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write ``bones.json`` (lengths in mm, T1, eq. 2 check, steps) into ``out_dir``."""
+    from gaitscope.io._common import atomic_path
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def mm(d):
+        return None if d is None else {k: None if not np.isfinite(v) else round(1e3 * v, 2)
+                                       for k, v in d.items()}
+
+    doc = {"t1_s": result.t1_s, "eq2_deviation": result.eq2_deviation,
+           "gammas": list(result.gammas), "equal_load_frames": result.frames.tolist(),
+           "bone_lengths_mm_paper": mm(result.paper_lengths_m),
+           "bone_lengths_mm_least_squares": mm(result.fit_lengths_m),
+           "bone_lengths_sd_mm_least_squares": mm(result.fit_sd_m),
+           "steps": result.steps, "notes": result.notes}
+    with atomic_path(out / "bones.json") as tmp:
+        Path(tmp).write_text(json.dumps(doc, indent=1))
+    return [out / "bones.json"]

@@ -1,0 +1,66 @@
+"""One camera + pressure walkway on the twin: T1, the paper's bone lengths, the command."""
+
+import json
+
+import numpy as np
+import pytest
+
+from gaitscope import io
+from gaitscope.data import Motion
+from gaitscope.pipelines.walkway import run_walkway
+from gaitscope.sim.cameras import smooth_at
+from gaitscope.sim.detector import detect_keypoints
+from gaitscope.sim.scenes import walkway_lab, write_scene
+from tests.test_cli import run
+
+START_S = 0.137                 # the camera starts 137 ms after the walkway
+
+
+@pytest.fixture(scope="module")
+def lab():
+    sc = walkway_lab(seed=0)
+    motion = sc.trial.motion
+    t = START_S + np.arange(int((motion.times_s[-1] - START_S) * 30)) / 30
+    seen = Motion(smooth_at(motion, t), motion.names, 30.0)
+    kp, _ = detect_keypoints(seen, sc.sensors["camera"], model="body25",
+                             rng=np.random.default_rng(0), noise_frac=0.0,
+                             dropout_fraction=0.0, swap_fraction=0.0)
+    return sc, kp
+
+
+def test_bone_lengths_and_t1(lab):
+    sc, kp = lab
+    r = run_walkway(sc.sensors["pressure"], kp, sc.sensors["camera"], sc.sensors["corners"])
+    # the paper's assumption (widest feet = equal load) puts T1 ~40 ms late on the twin
+    # (tactile.temporal); the camera is adjusted as eq. (2) requires
+    assert abs(r.t1_s - START_S) < 0.06
+    assert r.eq2_deviation < 1e-9
+    m = sc.trial.motion
+    for bone, (a, b), tol in (("shank", ("knee_r", "ankle_r"), 0.012),
+                              ("thigh", ("hip_r", "knee_r"), 0.017),
+                              ("forearm", ("elbow_r", "wrist_r"), 0.015)):
+        true = np.linalg.norm(m[a] - m[b], axis=1).mean()
+        assert r.paper_lengths_m[bone] == pytest.approx(true, abs=tol)   # measured 0–3 mm
+    assert len(r.frames) >= 2 and [s["side"] for s in r.steps][:2] in (["R", "L"],
+                                                                        ["L", "R"])
+
+
+def test_walkway_command(lab, tmp_path, capsys):
+    sc, kp = lab
+    write_scene(sc, tmp_path)
+    io.write(tmp_path / "keypoints", kp)
+    code, out, err = run(["walkway", "--pressure", str(tmp_path / "pressure.asf"),
+                          "--camera", str(tmp_path / "camera.toml"),
+                          "--corners", str(tmp_path / "frame_corners.json"),
+                          "--keypoints", str(tmp_path / "keypoints"), "--rate-hz", "30",
+                          "--out", str(tmp_path / "out")], capsys)
+    assert code in (0, None), err
+    doc = json.loads((tmp_path / "out" / "bones.json").read_text())
+    assert 300 < doc["bone_lengths_mm_paper"]["shank"] < 500
+    (tmp_path / "bad.json").write_text('{"a": [1, 2]}')
+    code, _, err = run(["walkway", "--pressure", str(tmp_path / "pressure.asf"),
+                        "--camera", str(tmp_path / "camera.toml"),
+                        "--corners", str(tmp_path / "bad.json"),
+                        "--keypoints", str(tmp_path / "keypoints"),
+                        "--out", str(tmp_path / "out2")], capsys)
+    assert code == 2 and "bad.json" in err and not (tmp_path / "out2").exists()
