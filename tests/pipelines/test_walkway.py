@@ -16,16 +16,29 @@ from tests.test_cli import run
 START_S = 0.137                 # the camera starts 137 ms after the walkway
 
 
-@pytest.fixture(scope="module")
-def lab():
-    sc = walkway_lab(seed=0)
+def _camera(sc, fps: float = 30.0):
     motion = sc.trial.motion
-    t = START_S + np.arange(int((motion.times_s[-1] - START_S) * 30)) / 30
-    seen = Motion(smooth_at(motion, t), motion.names, 30.0)
+    t = START_S + np.arange(int((motion.times_s[-1] - START_S) * fps)) / fps
+    seen = Motion(smooth_at(motion, t), motion.names, fps)
     kp, _ = detect_keypoints(seen, sc.sensors["camera"], model="body25",
                              rng=np.random.default_rng(0), noise_frac=0.0,
                              dropout_fraction=0.0, swap_fraction=0.0)
-    return sc, kp
+    return kp
+
+
+@pytest.fixture(scope="module")
+def lab():
+    sc = walkway_lab(seed=0)
+    return sc, _camera(sc)
+
+
+@pytest.mark.parametrize("seed,fps", [(2, 60.0), (5, 30.0)])
+def test_t1_is_not_a_step_off(seed, fps):
+    # without the sensing area's columns these two land one step (~0.55 s) off
+    sc = walkway_lab(seed=seed)
+    r = run_walkway(sc.sensors["pressure"], _camera(sc, fps), sc.sensors["camera"],
+                    sc.sensors["corners"])
+    assert abs(r.t1_s - START_S) < 0.06              # the paper's ~40 ms lag (measured)
 
 
 def test_bone_lengths_and_t1(lab):

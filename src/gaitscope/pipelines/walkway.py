@@ -77,6 +77,22 @@ def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
     return keypoints.xy[0][:, [keypoints.names.index(n) for n in names]]
 
 
+def _sensing_columns(pressure: Pressure, corners_px: np.ndarray, length_m: float,
+                     width_m: float, offset_m) -> tuple[float, float]:
+    """Image column range ``(u_min, u_max)`` of the walkway's sensing area, through the
+    homography of the frame's corners (a = (0, W), b = (0, 0), c = (L, 0), d = (L, W))."""
+    import cv2
+
+    frame = np.float32([[0, width_m], [0, 0], [length_m, 0], [length_m, width_m]])
+    H = cv2.getPerspectiveTransform(frame, np.float32(corners_px))
+    rows, cols = pressure.kpa.shape[1:]
+    pr, pc = np.broadcast_to(np.asarray(pressure.pitch_m, float), (2,))
+    o = np.asarray(offset_m, float)
+    area = np.float32([[o, o + [rows * pr, 0], o + [rows * pr, cols * pc], o + [0, cols * pc]]])
+    u = cv2.perspectiveTransform(area, H)[0][:, 0]
+    return float(u.min()), float(u.max())
+
+
 def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
                 corners_px: np.ndarray, *, frame_size_m: tuple[float, float] = (2.035, 0.455),
                 sensing_offset_m: tuple[float, float] | None = None, focal_m: float = 0.027,
@@ -136,7 +152,12 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         sensing_offset_m = ((L - rows * pr) / 2, (W - cols * pc) / 2)
     notes: list[str] = []
     fa = FootprintAnalysis(sensing_offset_m=tuple(sensing_offset_m)).fit(pressure)
-    tf = TemporalFusion().fit(keypoints, fa.equal_load_s_)
+    # gait is periodic: T1 is ambiguous by a step unless the camera counts only the
+    # double supports the walkway sees — those with both feet over the sensing area's
+    # image columns (the area mapped into the image through the frame corners)
+    tf = TemporalFusion().fit(keypoints, fa.equal_load_s_,
+                              roi_x_px=_sensing_columns(pressure, corners_px, L, W,
+                                                        sensing_offset_m))
     rate = keypoints.rate_hz
     # camera frames of the equal-load moments, and the two feet's M then
     size = np.array([L, W])
