@@ -118,9 +118,10 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         ``"R"`` (camera on the walker's right) or ``"L"``.
     fit_pass, pass_step
         Also run the least-squares fit on every ``pass_step``-th camera frame.  Off by
-        default: on the twin it meets ±2 mm for the legs with the true M timing
-        (``bench/walkway_twin.py``), but fed with estimated M points and T1 it has not
-        yet converged (minutes, and lengths off by decimetres) — work in progress.
+        default: on the twin it meets ±2 mm for the legs when every joint is seen in
+        every frame (``bench/walkway_twin.py``), but it needs all 12 joints in a frame,
+        and a detector hides occluded ones — frames with every joint are then too few
+        (and hold too few M points) for a determined fit.
     """
     from gaitscope.tactile import (
         JOINTS_2D,
