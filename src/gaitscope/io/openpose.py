@@ -152,6 +152,37 @@ def _choose(people: np.ndarray, ids: list[int], person: str | int) -> np.ndarray
     return people[ids.index(person)] if person in ids else None
 
 
+def _paths(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> list[Path]:
+    if isinstance(folders, str | os.PathLike):
+        folders = [folders]
+    paths = [Path(f) for f in folders]
+    if not paths:
+        raise InvalidInput("no folder given", field="folders")
+    return paths
+
+
+def _read_folders(paths: list[Path], model: str | None
+                  ) -> tuple[list[list[_Frame]], tuple[str, ...]]:
+    """Every frame of every folder, ``[camera][frame] -> (people, ids)``, and the names
+    (of ``model``, or of the model with as many keypoints as the files)."""
+    names = None if model is None else _names(model, None, paths[0])
+    n = None if names is None else len(names)
+    per_camera: list[list[_Frame]] = []
+    first = None  # the file that fixed the keypoint count
+    for folder in paths:
+        frames = []
+        for path in _frame_files(folder):
+            people, ids = _read_frame(path, n)
+            if n is None and people.shape[1]:
+                n, first = people.shape[1], path
+            frames.append((people, ids))
+        per_camera.append(frames)
+    if n is None:
+        raise InvalidInput("no person in any frame, so the pose model is unknown; pass "
+                           "model=", source=paths[0])
+    return per_camera, (names if names is not None else _names(None, n, first))
+
+
 def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[str]], *,
                   rate_hz: float, person: str | int = "best",
                   model: str | None = None) -> Keypoints2D:
@@ -190,11 +221,7 @@ def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[s
         ``pose_keypoints_2d`` is malformed (named); keypoint counts that differ between
         files or from ``model``; no person in any file and no ``model``.
     """
-    if isinstance(folders, str | os.PathLike):
-        folders = [folders]
-    paths = [Path(f) for f in folders]
-    if not paths:
-        raise InvalidInput("no folder given", field="folders")
+    paths = _paths(folders)
     if not (person == "best" or (isinstance(person, int) and not isinstance(person, bool)
                                  and person >= 0)):
         raise InvalidInput(f"expected 'best' or a person number ≥ 0, got {person!r}",
@@ -203,23 +230,9 @@ def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[s
     if len(set(cams)) != len(cams):
         raise InvalidInput(f"camera folders must have different names, got {cams}",
                            field="folders")
-    names = None if model is None else _names(model, None, paths[0])
-    n = None if names is None else len(names)
-    frames: list[list[np.ndarray | None]] = []
-    first = None  # the file that fixed the keypoint count
-    for folder in paths:
-        chosen = []
-        for path in _frame_files(folder):
-            people, ids = _read_frame(path, n)
-            if n is None and people.shape[1]:
-                n, first = people.shape[1], path
-            chosen.append(_choose(people, ids, person))
-        frames.append(chosen)
-    if n is None:
-        raise InvalidInput("no person in any frame, so the pose model is unknown; pass "
-                           "model=", source=paths[0])
-    if names is None:
-        names = _names(None, n, first)
+    per_camera, names = _read_folders(paths, model)
+    n = len(names)
+    frames = [[_choose(people, ids, person) for people, ids in cam] for cam in per_camera]
     n_frames = max(len(f) for f in frames)
     data = np.full((len(paths), n_frames, n, 3), np.nan)
     for c, chosen in enumerate(frames):
@@ -251,32 +264,12 @@ def read_openpose_people(folders: str | os.PathLike[str] | Sequence[str | os.Pat
         :class:`gaitscope.camera.associate.PersonAssociator`; cameras with fewer files
         get empty frames at the end.  ``names``: canonical keypoint names.
     """
-    if isinstance(folders, str | os.PathLike):
-        folders = [folders]
-    paths = [Path(f) for f in folders]
-    if not paths:
-        raise InvalidInput("no folder given", field="folders")
-    names = None if model is None else _names(model, None, paths[0])
-    n = None if names is None else len(names)
-    per_camera: list[list[np.ndarray]] = []
-    first = None
-    for folder in paths:
-        frames = []
-        for path in _frame_files(folder):
-            people, _ = _read_frame(path, n)
-            if n is None and people.shape[1]:
-                n, first = people.shape[1], path
-            frames.append(people)
-        per_camera.append(frames)
-    if n is None:
-        raise InvalidInput("no person in any frame, so the pose model is unknown; pass "
-                           "model=", source=paths[0])
-    if names is None:
-        names = _names(None, n, first)
+    per_camera, names = _read_folders(_paths(folders), model)
+    n = len(names)
     n_frames = max(len(f) for f in per_camera)
     out = []
-    for frames in per_camera:
-        frames = [f if f.shape[1] == n else np.zeros((0, n, 3)) for f in frames]
+    for cam in per_camera:
+        frames = [f if f.shape[1] == n else np.zeros((0, n, 3)) for f, _ in cam]
         frames += [np.zeros((0, n, 3))] * (n_frames - len(frames))
         for f in frames:
             f[~(f[..., 2] > 0)] = np.nan
