@@ -159,3 +159,19 @@ def test_body_frame_errors():
     with pytest.raises(InvalidInput) as err:
         body_frame(m, pelvis_points=("hip_l", "knee_l"))
     assert err.value.field == "names"
+
+
+def test_rotation_onto_z_is_the_smallest_turn():
+    from gaitscope.kinematics.frames import rotation_onto_z
+
+    up = np.array([0.3, -0.2, 0.9])
+    R, angle = rotation_onto_z(up)
+    np.testing.assert_allclose(R @ (up / np.linalg.norm(up)), [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    assert angle == pytest.approx(np.arccos(0.9 / np.linalg.norm(up)), abs=1e-12)
+    axis = np.cross(up, [0, 0, 1.0])
+    np.testing.assert_allclose(R @ axis, axis, atol=1e-12)      # turns about up × z
+    np.testing.assert_allclose(rotation_onto_z([0, 0, 2.0])[0], np.eye(3))
+    R_down, a_down = rotation_onto_z([0, 0, -1.0])
+    np.testing.assert_allclose(R_down @ [0, 0, -1.0], [0, 0, 1], atol=1e-12)
+    assert a_down == pytest.approx(np.pi)

@@ -43,6 +43,7 @@ __all__ = [
     "body_frame",
     "to_body_frame",
     "canonical_transform",
+    "rotation_onto_z",
 ]
 
 FOOT_POINTS: tuple[str, ...] = ("heel_l", "toe_l", "heel_r", "toe_r")
@@ -325,3 +326,21 @@ def canonical_transform(motion: Motion, T: np.ndarray, *, frame: str = "world") 
         raise InvalidInput("top-left 3×3 block is not a rotation",
                            source="canonical_transform", field="T")
     return motion.transform(R, T[..., :3, 3], frame=frame)
+
+
+def rotation_onto_z(up: Sequence[float]) -> tuple[np.ndarray, float]:
+    """The smallest rotation ``R (3, 3)`` taking the direction ``up (3,)`` onto +z, and
+    its angle in radians (levelling a frame on a floor normal or on gravity)."""
+    from scipy.spatial.transform import Rotation
+
+    u = np.asarray(up, dtype=float)
+    if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
+        raise InvalidInput(f"expected a finite non-zero (3,) vector, got {u}",
+                           source="rotation_onto_z", field="up")
+    u = u / np.linalg.norm(u)
+    axis = np.cross(u, [0.0, 0.0, 1.0])
+    s, c = np.linalg.norm(axis), float(u[2])
+    angle = float(np.arctan2(s, c))
+    if s < 1e-12:                      # already up, or exactly down (turn about x)
+        return (np.eye(3), 0.0) if c > 0 else (np.diag([1.0, -1.0, -1.0]), np.pi)
+    return Rotation.from_rotvec(axis / s * angle).as_matrix(), angle

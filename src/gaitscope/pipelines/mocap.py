@@ -110,19 +110,6 @@ def gravity_from_drop(drop: Keypoints2D, rig: CameraRig, offsets_s: np.ndarray,
     return g, float(np.degrees(horizontal / np.linalg.norm(g)))
 
 
-def _levelling(g: np.ndarray) -> tuple[np.ndarray, float]:
-    """Rotation taking ``−g`` onto +z (smallest turn) and its angle in degrees."""
-    import cv2
-
-    up = -g / np.linalg.norm(g)
-    axis = np.cross(up, [0.0, 0.0, 1.0])
-    s, c = np.linalg.norm(axis), float(up[2])
-    angle = float(np.arctan2(s, c))
-    if s < 1e-12:
-        return np.eye(3), 0.0
-    return cv2.Rodrigues(axis / s * angle)[0], float(np.degrees(angle))
-
-
 def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None = None,
               offsets_s: np.ndarray | None = None, level: bool = True,
               cutoff_hz: float | None = 6.0, analyze: bool = True,
@@ -159,6 +146,7 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
     """
     from gaitscope.camera.scale import transform_rig
     from gaitscope.camera.sync import DropSync
+    from gaitscope.kinematics.frames import rotation_onto_z
     from gaitscope.pipelines.stereo import reconstruct
 
     _check_tracks(tracks, rig, source)
@@ -171,7 +159,8 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
                                                     float(sync.release_s_[0]),
                                                     float(sync.impact_s_[0]))
         if level and np.isfinite(gravity).all() and gravity_sd_deg <= max_level_sd_deg:
-            R, tilt = _levelling(gravity)
+            R, tilt_rad = rotation_onto_z(-gravity)
+            tilt = float(np.degrees(tilt_rad))
             rig = transform_rig(rig, R, np.zeros(3))
         result = reconstruct(tracks, rig, offsets_s=offsets, refine=False,
                              max_reprojection_px=max_reprojection_px)

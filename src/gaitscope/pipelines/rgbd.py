@@ -46,13 +46,9 @@ def floor_frame(normal: np.ndarray, offset_m: float) -> tuple[np.ndarray, np.nda
     The smallest rotation turning ``n`` onto +z, then a shift along z (seed 001's
     canonical frame: the floor is the ground plane).
     """
-    import cv2
+    from gaitscope.kinematics.frames import rotation_onto_z
 
-    n = np.asarray(normal, float)
-    n = n / np.linalg.norm(n)
-    axis = np.cross(n, [0.0, 0.0, 1.0])
-    s, c = np.linalg.norm(axis), float(n[2])
-    R = np.eye(3) if s < 1e-12 else cv2.Rodrigues(axis / s * np.arctan2(s, c))[0]
+    R, _ = rotation_onto_z(normal)
     return R, np.array([0.0, 0.0, float(offset_m)])
 
 
