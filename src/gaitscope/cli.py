@@ -40,6 +40,12 @@ def _add_subcommands() -> None:
 _add_subcommands()
 
 
+def _print_files(files) -> None:
+    console.print("files written:")
+    for f in files:
+        console.print(f"  {f}")
+
+
 def _version(value: bool) -> None:
     if value:
         console.print(f"gaitscope {__version__}")
@@ -188,9 +194,7 @@ def analyze(
         console.print(f"events vs the file's: heel strike median "
                       f"{ec['heel_strike_median_abs_ms']:.1f} ms, toe off "
                       f"{ec['toe_off_median_abs_ms']:.1f} ms")
-    console.print("files written:")
-    for f in files:
-        console.print(f"  {f}")
+    _print_files(files)
 
 
 def _pair(text: str, option: str) -> tuple[int, int]:
@@ -272,9 +276,7 @@ def calibrate(
                       f"(residual {rod['residual_rms_mm']:.2f} mm RMS)")
     for w in summary["warnings"]:
         console.print(f"[yellow]warning:[/] {w}")
-    console.print("files written:")
-    for f in files:
-        console.print(f"  {f}")
+    _print_files(files)
 
 
 @app.command()
@@ -368,9 +370,7 @@ def mocap(
     p = a.parameters
     console.print(f"{a.model} angles; speed {p.speed_m_s:.3f} m/s, cadence "
                   f"{p.cadence_steps_min:.1f} steps/min, {len(a.trial.events)} events")
-    console.print("files written:")
-    for f in files:
-        console.print(f"  {f}")
+    _print_files(files)
 
 
 def _mocap_people(rig, keypoints: list[Path], rate_hz: float | None, drop: Path | None,
@@ -487,9 +487,7 @@ def walkway(
     console.print(table)
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")
-    console.print("files written:")
-    for f in files:
-        console.print(f"  {f}")
+    _print_files(files)
 
 
 def _intrinsics(path: Path):
@@ -572,9 +570,7 @@ def rgbd(
                       f"steps/min, {len(result.analysis.trial.events)} events")
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")
-    console.print("files written:")
-    for f in files:
-        console.print(f"  {f}")
+    _print_files(files)
 
 
 @app.command()
@@ -634,9 +630,7 @@ def demo(
     for row in result.rows:
         table.add_row(*row)
     console.print(table)
-    console.print("files written:")
-    for f in result.files:
-        console.print(f"  {f}")
+    _print_files(result.files)
 
 
 def _one_line(text: str) -> str:
