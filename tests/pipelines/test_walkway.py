@@ -38,15 +38,19 @@ def test_t1_is_not_a_step_off(seed, fps):
     sc = walkway_lab(seed=seed)
     r = run_walkway(sc.sensors["pressure"], _camera(sc, fps), sc.sensors["camera"],
                     sc.sensors["corners"])
-    assert abs(r.t1_s - START_S) < 0.06              # the paper's ~40 ms lag (measured)
+    assert abs(r.t1_s - START_S) < 0.005             # stance-refined (measured ≤ 3.1 ms)
 
 
 def test_bone_lengths_and_t1(lab):
     sc, kp = lab
     r = run_walkway(sc.sensors["pressure"], kp, sc.sensors["camera"], sc.sensors["corners"])
     # the paper's assumption (widest feet = equal load) puts T1 ~40 ms late on the twin
-    # (tactile.temporal); the camera is adjusted as eq. (2) requires
-    assert abs(r.t1_s - START_S) < 0.06
+    # (tactile.temporal); the stance refinement removes it
+    assert abs(r.t1_s - START_S) < 0.005
+    paper = run_walkway(sc.sensors["pressure"], kp, sc.sensors["camera"],
+                        sc.sensors["corners"], refine_clock=False)
+    assert 0.02 < paper.t1_s - START_S < 0.05
+    # the camera is adjusted as eq. (2) requires
     assert r.eq2_deviation < 1e-9
     m = sc.trial.motion
     for bone, (a, b), tol in (("shank", ("knee_r", "ankle_r"), 0.012),

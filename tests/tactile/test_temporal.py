@@ -15,6 +15,7 @@ from gaitscope.tactile.temporal import (
     TemporalFusion,
     feet_distance_px,
     matching_cost,
+    stance_intervals,
     widest_feet_frames,
 )
 
@@ -111,6 +112,37 @@ def test_twin_exact_keypoints(lab, rate_hz, start_s):
     assert 0.02 < err < 0.055                             # measured 36–46 ms (module notes)
     fus = TemporalFusion(lead_s=0.04).fit(kp, fa.equal_load_s_, roi_x_px=_roi(scene))
     assert abs(fus.offset_s_ - start_s) < 0.012
+
+
+def _stance(fa):
+    return [(s.side, s.onset_s, s.offset_s) for s in fa.steps_ if not s.on_edge]
+
+
+@pytest.mark.parametrize(("rate_hz", "start_s"), [(30.0, 0.137), (60.0, 0.0123)])
+def test_twin_stance_refinement(lab, rate_hz, start_s):
+    """Beyond the paper: the feet's stance removes the widest-feet ≠ equal-load bias."""
+    seed, scene, fa = lab
+    kp = _camera(scene, rate_hz, start_s, 0.0, seed)
+    fus = TemporalFusion().fit(kp, fa.equal_load_s_, roi_x_px=_roi(scene), steps=_stance(fa))
+    assert 0.02 < fus.offset_coarse_s_ - start_s < 0.055   # the paper's moments alone
+    assert abs(fus.offset_s_ - start_s) < 0.005            # measured −1.6…+1.9 ms (goal 5)
+    assert abs(fus.t1_s_ - fus.camera_to_walkway_s(fus.frames_[0])) < 1e-12
+    assert len(fus.stance_residual_s_) >= 1
+
+
+def test_stance_intervals_bracket_true_contacts(lab):
+    seed, scene, _ = lab
+    kp = _camera(scene, 60.0, 0.0, 0.0, seed)
+    ev = scene.trial.events
+    got = stance_intervals(kp)
+    assert {s for s, _, _ in got} == {"L", "R"}
+    for side, a, b in (g for g in got if g[1] > 0.5):   # the twin's first step settles
+        hs = ev.time_s[(ev.kind == "heel_strike") & (ev.side == side)]
+        to = ev.time_s[(ev.kind == "toe_off") & (ev.side == side)]
+        # the heel keypoint settles after contact and the toe lifts before toe off
+        # (measured +10…+16 ms and −16…−8 ms at 60 fps)
+        assert np.min(np.abs(hs - a)) < 0.03 and np.min(np.abs(to - b)) < 0.03
+        assert 0.4 < b - a < 0.9                           # a stance at ~1.2 m/s
 
 
 def test_twin_noisy_keypoints(lab):

@@ -96,7 +96,9 @@ def _sensing_columns(pressure: Pressure, corners_px: np.ndarray, length_m: float
 def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
                 corners_px: np.ndarray, *, frame_size_m: tuple[float, float] = (2.035, 0.455),
                 sensing_offset_m: tuple[float, float] | None = None, focal_m: float = 0.027,
-                side: str = "R", fit_pass: bool = False, pass_step: int = 2) -> WalkwayResult:
+                side: str = "R", fit_pass: bool = False, pass_step: int = 2,
+                refine_clock: bool = True, distance_cutoff_hz: float | None = None,
+                stance_cutoff_hz: float | None = None) -> WalkwayResult:
     """Bone lengths of the subject who crossed the walkway.
 
     Parameters
@@ -116,6 +118,13 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         The lens' focal length in metres (seed 000: 27 mm), for the image-plane units.
     side
         ``"R"`` (camera on the walker's right) or ``"L"``.
+    refine_clock
+        Refine T1 by the feet's stance intervals (beyond the paper; ``False`` = the
+        paper's equal-load moments alone, ~40 ms late on the twin).
+    distance_cutoff_hz, stance_cutoff_hz
+        Low-pass the feet distance (the paper's moments) and the foot tracks (the
+        stance refinement) first; ``None`` = raw, as the paper.  For detector
+        keypoints 3 and 4 Hz (``bench/walkway_twin.py``, noisy-keypoint study).
     fit_pass, pass_step
         Also run the least-squares fit on every ``pass_step``-th camera frame.  Off by
         default: on the twin it meets ±2 mm for the legs when every joint is seen in
@@ -156,9 +165,12 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
     # gait is periodic: T1 is ambiguous by a step unless the camera counts only the
     # double supports the walkway sees — those with both feet over the sensing area's
     # image columns (the area mapped into the image through the frame corners)
-    tf = TemporalFusion().fit(keypoints, fa.equal_load_s_,
-                              roi_x_px=_sensing_columns(pressure, corners_px, L, W,
-                                                        sensing_offset_m))
+    # then the stance of every step wholly on the sensing area refines the clock
+    # (beyond the paper: removes the widest-feet ≠ equal-load bias, tactile.temporal)
+    stance = [(s.side, s.onset_s, s.offset_s) for s in fa.steps_ if not s.on_edge]
+    tf = TemporalFusion(cutoff_hz=distance_cutoff_hz, stance_cutoff_hz=stance_cutoff_hz).fit(
+        keypoints, fa.equal_load_s_, steps=stance if refine_clock else None,
+        roi_x_px=_sensing_columns(pressure, corners_px, L, W, sensing_offset_m))
     rate = keypoints.rate_hz
     # camera frames of the equal-load moments, and the two feet's M then
     size = np.array([L, W])

@@ -43,6 +43,7 @@ from gaitscope.tactile.temporal import (
     TemporalFusion,
     feet_distance_px,
     matching_cost,
+    stance_intervals,
     widest_feet_frames,
 )
 
@@ -51,4 +52,5 @@ __all__ = ["BONES", "JOINTS_2D", "JOINTS_3D", "LENGTH_NAMES", "REGION_NAMES", "F
            "back_project", "eq2_deviation", "equal_load_moments", "equal_proportion_model",
            "feet_distance_px", "frame_gammas", "hidden_joints", "image_coordinates",
            "lab_to_o1", "matching_cost", "o1_to_lab", "pair_plane_depths", "plane5_depth",
-           "sensor_to_camera", "walkway_rays", "walkway_to_camera", "widest_feet_frames"]
+           "sensor_to_camera", "stance_intervals", "walkway_rays", "walkway_to_camera",
+           "widest_feet_frames"]

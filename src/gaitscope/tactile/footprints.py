@@ -96,6 +96,11 @@ class Footprint:
         Centre of that sensel and the sub-sensel peak, ``(2,)``.
     peak_s
         Time of the peak pressure.
+    onset_s, offset_s
+        Sub-frame contact and lift-off: the step's force extrapolated linearly to zero
+        from its first (last) two loaded frames, at most one frame before ``start_s``
+        (after ``end_s``).  Removes most of the frame quantisation from the stance
+        interval (used by :class:`~gaitscope.tactile.TemporalFusion`'s refinement).
     """
 
     side: str
@@ -115,6 +120,8 @@ class Footprint:
     m_m: np.ndarray
     m_refined_m: np.ndarray
     peak_s: float
+    onset_s: float
+    offset_s: float
 
 
 def equal_load_moments(times_s: np.ndarray, left_n: np.ndarray, right_n: np.ndarray,
@@ -332,6 +339,9 @@ class FootprintAnalysis:
         row, col = (int(x) for x in np.unravel_index(cells[k_cell], (rows, cols)))
         m_m = centres[row, col].copy()
         img = kpa[a:b + 1].max(axis=0)
+        dt = float(times[1] - times[0]) if n > 1 else 0.0
+        first = force[a] / max(force[a + 1] - force[a], 1e-12) if b > a else 1.0
+        last = force[b] / max(force[b - 1] - force[b], 1e-12) if b > a else 1.0
         m_ref = m_m + pitch * np.array([_parabola(img, row, col, 0),
                                         _parabola(img, row, col, 1)])
         return Footprint(side=side, start_s=float(times[a]), end_s=float(times[b]), label=lab,
@@ -339,7 +349,9 @@ class FootprintAnalysis:
                          on_edge=on_edge, axis=axis, heel_m=u0 * axis + v.mean() * left,
                          length_m=length, regions_m=boxes, force_n=force,
                          region_force_n=region, cop_m=cop, m_sensel=(row, col), m_m=m_m,
-                         m_refined_m=m_ref, peak_s=float(times[k_frame]))
+                         m_refined_m=m_ref, peak_s=float(times[k_frame]),
+                         onset_s=float(times[a] - dt * min(first, 1.0)),
+                         offset_s=float(times[b] + dt * min(last, 1.0)))
 
     def _complete_at(self, t: float) -> bool:
         down = [s for s in self.steps_ if s.start_s <= t <= s.end_s]

@@ -46,6 +46,26 @@ Bias (measured on the twin, ``walkway_lab`` seeds 0–5)
     moves the peak again (net −4…+18 ms with ``lead_s = 0``), so a lead must be
     calibrated with the processing it is used with.
 
+Refinement from stance intervals (beyond the paper, ``steps=``)
+    To remove that bias without calibrating a lead, the coarse T1 (which settles the
+    step) is refined by a second event both sensors see directly: each foot's stance.
+    The walkway gives every step's contact and lift-off (sub-frame,
+    :attr:`~gaitscope.tactile.footprints.Footprint.onset_s`); the camera gives the
+    intervals in which a foot is still — its heel or its toe moves slower than
+    ``speed_fraction`` of that foot's fastest toe speed (a planted foot, from heel
+    strike to toe off), with sub-frame threshold crossings.  Each interval's midpoint
+    is matched with the walkway step of the same side nearest it (within
+    ``refine_window_s`` of the coarse clock), and the offset is the median of the
+    midpoint differences, i.e. the minimiser of the same L1 matching function over
+    these moments.  Midpoints, because both sensors' thresholds shift start and end
+    by similar amounts in opposite directions (the walkway's loading rises through its
+    threshold after heel strike and falls before toe off; the camera's speed falls
+    through its threshold before heel strike and rises after toe off), which cancels.
+    Measured on the twin (seeds 0–5, 30 and 60 fps, exact keypoints): −3.1 to +1.9 ms
+    (−3.2 to +5.2 ms with whole walkway frames), against +31 to +42 ms for the paper's
+    moments alone.  Steps touching the border of
+    the sensing area are left out by the caller (their loaded interval is cut).
+
 Sub-frame moments
     The difference ``D_k = d_k − d_{k−1}`` belongs to the middle of frames k−1 and k;
     a positive zero point between ``D_k > 0`` and ``D_{k+1} ≤ 0`` is placed by linear
@@ -62,7 +82,8 @@ from scipy.signal import butter, filtfilt, find_peaks
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
 
-__all__ = ["TemporalFusion", "feet_distance_px", "widest_feet_frames", "matching_cost"]
+__all__ = ["TemporalFusion", "feet_distance_px", "widest_feet_frames", "matching_cost",
+           "stance_intervals"]
 
 _SOURCE = "TemporalFusion"
 
@@ -160,6 +181,62 @@ def widest_feet_frames(distance_px: np.ndarray, *, rate_hz: float | None = None,
     return n
 
 
+def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe",
+                     heel: str = "heel", speed_fraction: float = 0.05,
+                     cutoff_hz: float | None = None, min_duration_s: float = 0.1
+                     ) -> list[tuple[str, float, float]]:
+    """The intervals in which each foot stands still in the image (module notes).
+
+    Parameters
+    ----------
+    keypoints
+        2D keypoints with ``{toe}_l/_r`` and ``{heel}_l/_r``.
+    camera
+        Which camera.
+    speed_fraction
+        A foot is still while its heel or its toe moves slower than this fraction of
+        its fastest toe speed (the 98th percentile, robust to detection spikes).
+    cutoff_hz
+        Optional zero-phase low-pass of the pixel tracks first (noisy detections).
+    min_duration_s
+        Shorter still intervals are ignored.
+
+    Returns
+    -------
+    list of (side, start, end)
+        ``"L"``/``"R"`` and sub-frame times in seconds from frame 0, in order of side
+        then time; intervals touching the ends of the recording are left out.
+    """
+    if not isinstance(keypoints, Keypoints2D):
+        raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
+                           source=_SOURCE, field="keypoints")
+    rate = keypoints.rate_hz
+    xy = keypoints.xy[camera]
+    out: list[tuple[str, float, float]] = []
+    for side in "lr":
+        speed = []
+        for name in (f"{heel}_{side}", f"{toe}_{side}"):
+            p = np.stack([_bridge(xy[:, keypoints.index(name), a], 5) for a in (0, 1)], -1)
+            if cutoff_hz is not None:
+                p = np.stack([_lowpass(p[:, a], cutoff_hz / (rate / 2)) for a in (0, 1)], -1)
+            speed.append(np.linalg.norm(np.gradient(p, axis=0), axis=1) * rate)
+        if not np.isfinite(speed[1]).any():
+            continue
+        v = np.fmin(*speed)
+        threshold = speed_fraction * np.nanpercentile(speed[1], 98)   # robust to spikes
+        still = v < threshold
+        edges = np.diff(np.r_[0, still.astype(int), 0])
+        for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+            if a == 0 or b == len(v) or (b - a) / rate < min_duration_s:
+                continue
+            if not np.isfinite(v[[a - 1, a, b - 1, b]]).all():
+                continue
+            ta = a - 1 + (v[a - 1] - threshold) / (v[a - 1] - v[a])
+            tb = b - 1 + (threshold - v[b - 1]) / (v[b] - v[b - 1])
+            out.append((side.upper(), ta / rate, tb / rate))
+    return out
+
+
 def matching_cost(t1_s: np.ndarray | float, frames: np.ndarray, rate_hz: float,
                   equal_load_s: np.ndarray, *, match: str = "nearest",
                   max_residual_s: float = np.inf) -> np.ndarray:
@@ -221,6 +298,10 @@ class TemporalFusion:
         :func:`widest_feet_frames`); ``None`` / 0 = the seed's raw difference.
     t1_bounds_s
         Optional ``(lo, hi)`` search interval for T1.
+    speed_fraction, stance_cutoff_hz, refine_window_s
+        The stance refinement (module notes; used when :meth:`fit` gets ``steps``):
+        stillness threshold, optional low-pass of the pixel tracks, and how far (s) a
+        camera stance midpoint may lie from its walkway step on the coarse clock.
     lead_s
         How long the widest feet precede equal loads: the camera moment N_i is matched
         with ``t_j − lead_s``.  0 is the seed's assumption (module notes, Bias).
@@ -242,12 +323,22 @@ class TemporalFusion:
         ``max_residual_s``.
     residual_s_
         Signed ``T_i − t_j`` of those pairs, ``(m,)``.
+    offset_coarse_s_
+        The offset from the paper's moments alone (before the stance refinement).
+    stance_residual_s_
+        Signed midpoint differences (walkway − camera, on the final clock) of the
+        stance pairs used by the refinement, ``(p,)``; empty without ``steps``.
     """
 
     def __init__(self, *, match: str = "nearest", max_residual_s: float = 0.1,
                  cutoff_hz: float | None = None, min_prominence_px: float = 0.0,
-                 t1_bounds_s: tuple[float, float] | None = None, lead_s: float = 0.0) -> None:
+                 t1_bounds_s: tuple[float, float] | None = None, lead_s: float = 0.0,
+                 speed_fraction: float = 0.05, stance_cutoff_hz: float | None = None,
+                 refine_window_s: float = 0.15) -> None:
         self.match = match
+        self.speed_fraction = speed_fraction
+        self.stance_cutoff_hz = stance_cutoff_hz
+        self.refine_window_s = refine_window_s
         self.max_residual_s = max_residual_s
         self.cutoff_hz = cutoff_hz
         self.min_prominence_px = min_prominence_px
@@ -255,8 +346,8 @@ class TemporalFusion:
         self.lead_s = lead_s
 
     def fit(self, keypoints: Keypoints2D | np.ndarray, equal_load_s: np.ndarray, *,
-            rate_hz: float | None = None, roi_x_px: tuple[float, float] | None = None
-            ) -> TemporalFusion:
+            rate_hz: float | None = None, roi_x_px: tuple[float, float] | None = None,
+            steps: list[tuple[str, float, float]] | None = None) -> TemporalFusion:
         """Find T1 from camera data and the walkway's equal-load moments.
 
         Parameters
@@ -272,6 +363,10 @@ class TemporalFusion:
             Keep only moments where both feet (their heel–toe segments) overlap this
             image column range, e.g. that of the walkway's sensing area, so that the
             camera counts the double supports the walkway can see.
+        steps
+            Optional walkway stance intervals ``(side, contact, lift-off time)`` of
+            steps wholly on the sensing area: refine the offset by the feet's stance
+            (module notes).  Needs keypoints.
 
         Returns
         -------
@@ -330,7 +425,31 @@ class TemporalFusion:
         self.pairs_ = np.stack([ok, j[best][ok]], axis=1)
         self.residual_s_ = self.t1_s_ + dt[ok] - t[j[best][ok]]
         self.equal_load_s_ = t + float(self.lead_s)
+        self.offset_coarse_s_ = self.offset_s_
+        self.stance_residual_s_ = np.zeros(0)
+        if steps is not None:
+            if not isinstance(keypoints, Keypoints2D):
+                raise InvalidInput("steps need keypoints, not a distance array",
+                                   source=_SOURCE, field="steps")
+            self._refine(keypoints, steps)
         return self
+
+    def _refine(self, keypoints: Keypoints2D, steps) -> None:
+        """Median stance-midpoint offset around the coarse clock (module notes)."""
+        still = stance_intervals(keypoints, speed_fraction=self.speed_fraction,
+                                 cutoff_hz=self.stance_cutoff_hz)
+        diffs = []
+        for side, start, end in steps:
+            mid = 0.5 * (float(start) + float(end))
+            cand = [mid - 0.5 * (a + b) for s, a, b in still if s == side]
+            if cand:
+                d = min(cand, key=lambda x: abs(x - self.offset_s_))
+                if abs(d - self.offset_s_) <= self.refine_window_s:
+                    diffs.append(d)
+        if diffs:
+            self.offset_s_ = float(np.median(diffs))
+            self.t1_s_ = self.offset_s_ + self.frames_[0] / self.rate_hz_
+            self.stance_residual_s_ = np.asarray(diffs) - self.offset_s_
 
     def camera_to_walkway_s(self, frames: np.ndarray | float) -> np.ndarray:
         """Walkway time of camera frame indices ``frames`` (any shape, sub-frame ok)."""
