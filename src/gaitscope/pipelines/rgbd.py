@@ -34,7 +34,7 @@ import numpy as np
 from gaitscope.data import Camera, Keypoints2D, Motion, Trial
 from gaitscope.errors import InvalidInput
 
-__all__ = ["RGBDCapture", "CaptureFrame", "RGBDResult", "run_rgbd", "write_rgbd",
+__all__ = ["RGBDCapture", "CaptureFrame", "RGBDResult", "run_rgbd", "write_rgbd", "rgbd_quality",
            "floor_frame", "build_map", "read_frames", "read_poses"]
 
 _SOURCE = "pipelines.rgbd"
@@ -344,8 +344,34 @@ def run_rgbd(colors: np.ndarray | Iterable[np.ndarray], depths: np.ndarray | Ite
     return res
 
 
+def rgbd_quality(result: RGBDResult) -> dict[str, object]:
+    """Plain-data quality facts of a recording (``quality.json``, read by the report).
+
+    Per joint: ``depth_valid_pct`` — frames with a valid depth at the detected keypoint
+    (the lifted, unfiltered joint is finite); ``coverage_pct`` — frames where the output
+    joint is finite; ``gaps_filled`` — frames the Kalman filter predicted (output finite,
+    lifted joint missing).  Also the localization modes and the notes as warnings.
+    """
+    raw = np.isfinite(result.raw.positions).all(axis=-1)          # (frames, points)
+    out = np.isfinite(result.trial.motion.positions).all(axis=-1)
+    names = result.trial.motion.names
+    n = max(raw.shape[0], 1)
+    return {
+        "setup": "rgbd",
+        "frames": int(raw.shape[0]),
+        "depth_valid_pct": {k: float(100 * v / n) for k, v in zip(names, raw.sum(0),
+                                                                    strict=True)},
+        "coverage_pct": {k: float(100 * v / n) for k, v in zip(names, out.sum(0),
+                                                                 strict=True)},
+        "gaps_filled": {k: int(v) for k, v in zip(names, (out & ~raw).sum(0), strict=True)},
+        "lost_pct": float(100 * np.mean(result.modes == "lost")) if len(result.modes) else 0.0,
+        "warnings": list(result.notes),
+    }
+
+
 def write_rgbd(result: RGBDResult, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the world-frame joints (C3D, TRC), the camera path and the analysis."""
+    """Write the world-frame joints (C3D, TRC), the camera path (``rgbd.json``), the
+    quality facts (``quality.json``, :func:`rgbd_quality`) and the analysis."""
     from gaitscope import io
     from gaitscope.io._common import atomic_path
 
@@ -368,6 +394,9 @@ def write_rgbd(result: RGBDResult, out_dir: str | os.PathLike[str]) -> list[Path
     with atomic_path(out / "rgbd.json") as tmp:
         Path(tmp).write_text(json.dumps(summary, indent=1))
     files.append(out / "rgbd.json")
+    with atomic_path(out / "quality.json") as tmp:
+        Path(tmp).write_text(json.dumps(rgbd_quality(result), indent=1))
+    files.append(out / "quality.json")
     if result.analysis is not None:
         from gaitscope.pipelines.analyze import write_analysis
 

@@ -1,1 +1,19 @@
-"""HTML report of a trial or cohort, with plots."""
+"""The clinical gait report: one self-contained HTML file per trial or session.
+
+:func:`write_report` reads a result folder — what ``gaitscope analyze``, ``mocap``,
+``rgbd``, ``walkway`` or ``demo`` wrote (:mod:`gaitscope.report.data`) — and writes
+one HTML page (Jinja2 template ``templates/report.html``, matplotlib figures inline as
+base64 PNG, no external URL): subject and trial header; data quality (coverage per
+point, gaps, reprojection error or depth validity, calibration checks, warnings);
+kinematic curves over the gait cycle against the normal band; spatiotemporal
+parameters with normal ranges; the Gait Profile Score with the Movement Analysis
+Profile; bone lengths and a skeleton figure (walkway, seed 000); the canonical paths
+of subject and camera and the classification (RGB-D, seed 001); a 3D stick-figure
+strip.  :func:`write_pdf` writes the same figures to a PDF.
+"""
+
+from gaitscope.report.data import ReportData, find_trials, load_result
+from gaitscope.report.html import build_report, write_pdf, write_report
+
+__all__ = ["ReportData", "build_report", "find_trials", "load_result", "write_pdf",
+           "write_report"]

@@ -1,0 +1,210 @@
+"""Render the report: one self-contained HTML file (Jinja2 template, PNG figures inline).
+
+The page uses no external URL — styles are inline, figures are ``data:`` URIs — so it
+opens offline and can be mailed as one file.  :func:`write_pdf` puts the same figures
+(and a page of tables) into a PDF with matplotlib's ``PdfPages``, no browser needed.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from gaitscope.errors import InvalidInput
+from gaitscope.report import figures as fg
+from gaitscope.report import sections as sec
+from gaitscope.report.data import ReportData, find_trials, load_result
+
+__all__ = ["build_report", "write_report", "write_pdf", "trial_context", "trial_figures",
+           "NORMAL_SPEED_ND"]
+
+NORMAL_SPEED_ND = 0.43
+"""Dimensionless speed of the normal band (Schwartz 2008's free speed): the same band
+the analysis scored the GPS against (:func:`gaitscope.gait.normative.default_normative`)."""
+
+ResultDirs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("gaitscope")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def trial_figures(data: ReportData, band: Any = None,
+                  classification: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The trial's matplotlib figures by section name (None where nothing to draw)."""
+    from gaitscope.gait.normative import default_normative
+
+    band = band if band is not None else default_normative(NORMAL_SPEED_ND, n_points=101)
+    out = {"kinematics": fg.kinematics_figure(data, band), "map": fg.map_figure(data),
+           "stick": fg.stick_strip_figure(data), "paths": fg.paths_figure(data),
+           "skeleton": None, "classification": None}
+    if data.bones is not None:
+        lengths = data.bones.get("bone_lengths_mm_paper") or \
+            data.bones.get("bone_lengths_mm_least_squares") or {}
+        out["skeleton"] = fg.skeleton_figure(lengths)
+    c = classification
+    if c is not None and c.get("scores"):
+        out["classification"] = fg.classification_figure(c["classes"], c["scores"], c["what"])
+    return out
+
+
+def _subject(data: ReportData) -> dict[str, str | None]:
+    s = data.subject
+    if s is None:
+        return {"id": None, "height": None, "mass": None}
+    return {"id": str(s.id) if s.id else None, "height": sec.fmt(s.height_m, 2),
+            "mass": sec.fmt(s.mass_kg, 1)}
+
+
+def trial_context(data: ReportData, key: str, *, model: str | os.PathLike[str] | None = None,
+                  band: Any = None) -> dict[str, Any]:
+    """Everything the template shows for one trial (figures as ``data:`` URIs)."""
+    classification = sec.classify_trial(data, model) if model is not None else None
+    figs = trial_figures(data, band, classification)
+    uris = {k: None if f is None else fg.to_data_uri(f) for k, f in figs.items()}
+    points = sec.point_rows(data)
+    a = data.analysis or {}
+    gps = a.get("gps_deg") or {}
+    gvs = a.get("gvs_deg") or {}
+    from gaitscope.gait.normative import GPS_VARIABLES
+
+    gvs_rows = [{"name": v.replace("_", " "),
+                 "L": sec.fmt((gvs.get("L") or {}).get(f"{v}_l"), 2),
+                 "R": sec.fmt((gvs.get("R") or {}).get(f"{v}_r"), 2)} for v in GPS_VARIABLES]
+    params = data.parameters
+    return {
+        "key": key, "name": data.name, "path": str(data.path), "setup": data.setup,
+        "setup_label": sec.SETUPS[data.setup], "subject": _subject(data),
+        "model": a.get("model"), "files": data.files,
+        "facts": sec.quality_facts(data), "points": points,
+        "has_depth": any(p["depth_valid"] is not None for p in points),
+        "coverage_min": min(((p["name"], p["coverage"]) for p in points
+                             if p["coverage"] is not None), key=lambda x: float(x[1]),
+                            default=None),
+        "warnings": sec.warnings_of(data, points),
+        "has_analysis": data.analysis is not None,
+        "overall": [("speed_m_s", "Walking speed (m/s)", sec.fmt(params.get("speed_m_s"), 2)),
+                    ("cadence_steps_min", "Cadence (steps/min)",
+                     sec.fmt(params.get("cadence_steps_min"), 1))],
+        "spatiotemporal": sec.spatiotemporal_rows(params) if params else [],
+        "gps": {s: sec.fmt(gps.get(s), 2) for s in "LR"}, "gvs_rows": gvs_rows,
+        "bones": sec.bone_rows(data.bones) if data.bones is not None else None,
+        "segments": sec.segment_rows(data.analysis),
+        "classification": classification,
+        "figures": uris,
+    }
+
+
+def _environment():
+    import jinja2
+
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("gaitscope.report", "templates"),
+        autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.StrictUndefined,
+        trim_blocks=True, lstrip_blocks=True)
+
+
+def _dirs(result_dir: ResultDirs) -> list[Path]:
+    if isinstance(result_dir, str | os.PathLike):
+        return find_trials(result_dir)
+    dirs = [Path(d) for d in result_dir]
+    if not dirs:
+        raise InvalidInput("no result folder given", source="report", field="result_dir")
+    return [t for d in dirs for t in find_trials(d)]
+
+
+def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None = None,
+                 title: str | None = None) -> str:
+    """The report's HTML text.
+
+    Parameters
+    ----------
+    result_dir
+        One trial's result folder, a session folder (sub-folders of results), or a
+        list of either: one section per trial.
+    model
+        A model file from ``gaitscope classify train``: classify each trial.
+    title
+        The page title (default "Gait report — <trial or session name>").
+
+    Raises
+    ------
+    InvalidInput
+        Naming the file and field of a corrupt result file, or the folder holding none.
+    """
+    from gaitscope.gait.normative import default_normative
+
+    dirs = _dirs(result_dir)
+    band = default_normative(NORMAL_SPEED_ND, n_points=101)
+    trials = [trial_context(load_result(d), f"t{k + 1}", model=model, band=band)
+              for k, d in enumerate(dirs)]
+    if title is None:
+        one = isinstance(result_dir, str | os.PathLike) and len(dirs) == 1
+        name = trials[0]["name"] if one or len(dirs) == 1 else \
+            (Path(result_dir).resolve().name if isinstance(result_dir, str | os.PathLike)
+             else f"{len(dirs)} trials")
+        title = f"Gait report — {name}"
+    return _environment().get_template("report.html").render(
+        title=title, trials=trials, version=_version(),
+        generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        band_source=band.source, normal_ranges_source=sec.NORMAL_RANGES_SOURCE)
+
+
+def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
+                 model: str | os.PathLike[str] | None = None, title: str | None = None) -> Path:
+    """Write the HTML report of ``result_dir`` to ``out`` (atomically: nothing is left
+    at ``out`` when building fails); returns ``out``.
+
+    Parameters are those of :func:`build_report`; ``out``'s folder is created.
+    """
+    html = build_report(result_dir, model=model, title=title)
+    from gaitscope.io._common import atomic_path
+
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        tmp.write_text(html, encoding="utf-8")
+    return path
+
+
+def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
+              model: str | os.PathLike[str] | None = None) -> Path:
+    """The report's figures as a PDF (matplotlib ``PdfPages``), one page per figure
+    after a page of each trial's spatiotemporal table; atomic like :func:`write_report`.
+    """
+    from matplotlib.backends.backend_pdf import PdfPages
+    from matplotlib.figure import Figure
+
+    from gaitscope.gait.normative import default_normative
+    from gaitscope.io._common import atomic_path
+
+    band = default_normative(NORMAL_SPEED_ND, n_points=101)
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
+        for d in _dirs(result_dir):
+            data = load_result(d)
+            c = sec.classify_trial(data, model) if model is not None else None
+            page = Figure(figsize=(8.27, 11.69))
+            page.text(0.05, 0.96, f"{data.name} — {sec.SETUPS[data.setup]}", fontsize=12)
+            rows = [[r["label"], r["unit"], r["cells"]["L_mean"][1] or "–",
+                     r["cells"]["R_mean"][1] or "–", r["normal"]]
+                    for r in sec.spatiotemporal_rows(data.parameters)] if data.parameters \
+                else [["spatiotemporal parameters", "", "not available", "", ""]]
+            ax = page.add_axes((0.05, 0.5, 0.9, 0.42))
+            ax.axis("off")
+            ax.table(cellText=rows, colLabels=["parameter", "unit", "left", "right", "normal"],
+                     loc="upper center")
+            pdf.savefig(page)
+            for fig in trial_figures(data, band, c).values():
+                if fig is not None:
+                    pdf.savefig(fig)
+    return path

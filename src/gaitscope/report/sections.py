@@ -1,0 +1,308 @@
+"""The report's content per trial: tables and facts as plain data for the template.
+
+Every number comes from the result files (:class:`~gaitscope.report.data.ReportData`);
+what is missing is ``None`` and the template says "not available".
+
+Spatiotemporal normal ranges (:data:`NORMAL_RANGES`) are *approximate ranges of
+healthy adults walking at their self-selected speed*, rounded, not matched to age, sex
+or height — the shipped reference (:mod:`gaitscope.gait.reference`) has joint-angle
+curves only.  They follow: Perry J & Burnfield JM (2010), *Gait Analysis: Normal and
+Pathological Function*, 2nd ed., SLACK (stance ≈ 60 %, swing ≈ 40 %, double support ≈
+20 % of the cycle; cadence ≈ 110–115 steps/min); Bohannon RW & Williams Andrews A
+(2011), "Normal walking speed: a descriptive meta-analysis", *Physiotherapy*
+97:182–189 (comfortable speed, adults 20–79 y: means ≈ 1.2–1.4 m/s); Öberg T, Karsznia
+A & Öberg K (1993), "Basic gait parameters: reference data for normal subjects, 10–79
+years of age", *J Rehabil Res Dev* 30:210–223 (step length, cadence).  Step and stride
+times are the cadence range converted.  A lab should use its own normal data.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from gaitscope.errors import InvalidInput
+from gaitscope.report.data import ReportData
+
+__all__ = ["NORMAL_RANGES", "NORMAL_RANGES_SOURCE", "SETUPS", "spatiotemporal_rows",
+           "quality_facts", "point_rows", "bone_rows", "segment_rows", "classify_trial",
+           "warnings_of", "fmt"]
+
+NORMAL_RANGES: dict[str, tuple[float, float]] = {
+    "speed_m_s": (1.0, 1.6),
+    "cadence_steps_min": (100.0, 125.0),
+    "stride_time_s": (0.96, 1.2),
+    "step_time_s": (0.48, 0.6),
+    "stride_length_m": (1.2, 1.6),
+    "step_length_m": (0.6, 0.8),
+    "step_width_m": (0.05, 0.13),
+    "stance_pct": (58.0, 62.0),
+    "swing_pct": (38.0, 42.0),
+    "double_support_pct": (16.0, 24.0),
+}
+"""Parameter → (low, high) adult normal range (module notes for sources)."""
+NORMAL_RANGES_SOURCE = (
+    "approximate ranges of healthy adults at self-selected speed, not matched to age, sex "
+    "or height (Perry & Burnfield 2010; Bohannon & Williams Andrews 2011, Physiotherapy "
+    "97:182; Öberg et al. 1993, J Rehabil Res Dev 30:210)")
+"""How the report cites :data:`NORMAL_RANGES`."""
+
+SETUPS = {"walkway": "one camera + pressure walkway (seed 000)",
+          "rgbd": "one RGB-D camera, canonical frame (seed 001)",
+          "mocap": "calibrated camera rig (stereo / multi-camera)",
+          "analysis": "analysis of a 3D trial"}
+"""Set-up key → its description in the header."""
+
+_LABELS = {"speed_m_s": ("Walking speed", "m/s", 2), "cadence_steps_min":
+           ("Cadence", "steps/min", 1), "stride_time_s": ("Stride time", "s", 3),
+           "step_time_s": ("Step time", "s", 3), "stride_length_m": ("Stride length", "m", 3),
+           "step_length_m": ("Step length", "m", 3), "step_width_m": ("Step width", "m", 3),
+           "stance_pct": ("Stance", "% cycle", 1), "swing_pct": ("Swing", "% cycle", 1),
+           "double_support_pct": ("Double support", "% cycle", 1)}
+"""Parameter → (label, unit, decimals shown)."""
+
+
+def fmt(value: Any, decimals: int = 2) -> str | None:
+    """``value`` with ``decimals`` decimals; None when missing or not finite."""
+    if value is None or isinstance(value, bool):
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return None
+    return f"{v:.{decimals}f}" if np.isfinite(v) else None
+
+
+def spatiotemporal_rows(params: dict[str, float]) -> list[dict[str, Any]]:
+    """One row per parameter: label, unit, per side mean and SD, symmetry index and the
+    normal range, each value with the ``parameters.json`` key it shows.
+
+    Rows whose values are all missing are kept (their cells say "–").
+    """
+    from gaitscope.gait.parameters import PARAMETERS
+
+    rows = []
+    for name in PARAMETERS:
+        label, unit, d = _LABELS[name]
+        lo, hi = NORMAL_RANGES[name]
+        cells = {}
+        for side in "LR":
+            for stat in ("mean", "sd"):
+                key = f"{name}_{side}_{stat}"
+                cells[f"{side}_{stat}"] = (key, fmt(params.get(key), d))
+        si = f"{name}_symmetry_index_pct"
+        mean_l, mean_r = params.get(f"{name}_L_mean"), params.get(f"{name}_R_mean")
+        flag = [v is not None and np.isfinite(v) and not lo <= v <= hi
+                for v in (mean_l, mean_r)]
+        rows.append({"name": name, "label": label, "unit": unit, "cells": cells,
+                     "symmetry": (si, fmt(params.get(si), 1)),
+                     "normal": f"{lo:.{d}f} – {hi:.{d}f}", "outside": flag})
+    return rows
+
+
+def point_rows(data: ReportData) -> list[dict[str, Any]]:
+    """Per point: coverage %, interior gaps and the longest (frames), and where the
+    pipeline reports them, depth validity % and frames filled.
+
+    Coverage comes from the pipeline's own report (``reconstruction.json``,
+    ``quality.json``) when there is one, else from the trajectories.
+    """
+    m = data.motion
+    names: list[str] = list(m.names) if m is not None else []
+    gaps, longest, coverage = {}, {}, {}
+    if m is not None and m.n_frames:
+        seen = np.isfinite(m.positions).all(axis=-1)              # (frames, points)
+        coverage = dict(zip(names, 100.0 * seen.mean(axis=0), strict=True))
+        for i, n in enumerate(names):
+            idx = np.flatnonzero(seen[:, i])
+            if len(idx) < 2:
+                gaps[n], longest[n] = 0, 0
+                continue
+            holes = np.diff(idx) - 1                              # missing runs inside
+            gaps[n], longest[n] = int((holes > 0).sum()), int(holes.max())
+    reported = (data.reconstruction or {}).get("coverage_pct") or \
+        (data.quality or {}).get("coverage_pct") or {}
+    depth = (data.quality or {}).get("depth_valid_pct") or {}
+    filled = (data.quality or {}).get("gaps_filled") or {}
+    names += [n for n in (*reported, *depth) if n not in names]
+    return [{"name": n, "coverage": fmt(reported.get(n, coverage.get(n)), 1),
+             "gaps": gaps.get(n), "longest": longest.get(n),
+             "depth_valid": fmt(depth.get(n), 1), "filled": filled.get(n)} for n in names]
+
+
+def _modes(rgbd: dict) -> str | None:
+    modes = rgbd.get("modes")
+    if not isinstance(modes, dict) or not modes:
+        return None
+    return ", ".join(f"{k} {v}" for k, v in modes.items())
+
+
+def quality_facts(data: ReportData) -> list[tuple[str, str | None]]:
+    """(fact, value) rows: recording, events, reconstruction or calibration checks."""
+    rows: list[tuple[str, str | None]] = []
+    m = data.motion
+    if m is not None:
+        rows += [("trajectories", f"{data.marker_file.name}: {m.n_points} points, "
+                                  f"{m.n_frames} frames @ {m.rate_hz:g} Hz "
+                                  f"({m.duration_s:.2f} s)")]
+    a = data.analysis
+    if a is not None:
+        rows.append(("angle model", str(a.get("model"))))
+        n = a.get("n_cycles") or {}
+        rows.append(("gait cycles", ", ".join(f"{s} {n[s]}" for s in sorted(n)) or None))
+        for k, v in (a.get("event_check") or {}).items():
+            rows.append((f"events vs file: {k.replace('_', ' ')}", fmt(v, 1)))
+    if data.events is not None:
+        _, s, k = data.events
+        rows.append(("events", ", ".join(f"{kind.replace('_', ' ')} {side} "
+                                         f"{int(((s == side) & (k == kind)).sum())}"
+                                         for kind in ("heel_strike", "toe_off")
+                                         for side in "LR")))
+    r = data.reconstruction
+    if r is not None:
+        rows += [("cameras", ", ".join(map(str, r.get("cameras") or [])) or None),
+                 ("camera offsets (ms)", ", ".join(f"{v:.1f}" for v in r.get("offsets_ms")
+                                                   or []) or None),
+                 ("reprojection error median (px)", fmt(r.get("reprojection_px_median"), 2)),
+                 ("reprojection error 95th percentile (px)", fmt(r.get("reprojection_px_p95"),
+                                                                 2)),
+                 ("dropped-object gravity (m/s², scale check 9.81)",
+                  fmt(r.get("gravity_m_s2"), 3)),
+                 ("gravity direction SD (°)", fmt(r.get("gravity_direction_sd_deg"), 2)),
+                 ("world levelled by (°)", fmt(r.get("levelled_by_deg"), 2)),
+                 ("clock shift (s)", fmt(r.get("clock_shift_s"), 3))]
+    g = data.rgbd
+    if g is not None:
+        rows += [("RGB-D frames", str(g.get("frames"))),
+                 ("camera localization (frames per mode)", _modes(g)),
+                 ("latency median (ms)", fmt(g.get("latency_ms_median"), 1)),
+                 ("localization median (ms)", fmt(g.get("localization_ms_median"), 1))]
+        if data.quality is not None:
+            rows.append(("camera lost (% frames)", fmt(data.quality.get("lost_pct"), 1)))
+    b = data.bones
+    if b is not None:
+        gam = b.get("gammas")
+        rows += [("temporal fusion T1 (s)", fmt(b.get("t1_s"), 3)),
+                 ("eq. (2) deviation (%)", fmt(100 * b["eq2_deviation"], 2)
+                  if isinstance(b.get("eq2_deviation"), int | float) else None),
+                 ("γa, γb, γc (eqs. 4–5)", ", ".join(f"{v:.4f}" for v in gam)
+                  if isinstance(gam, list) and all(isinstance(v, int | float) for v in gam)
+                  else None),
+                 ("equal-load frames", str(len(b.get("equal_load_frames") or [])))]
+        steps = [st.get("side") for st in b.get("steps") or [] if isinstance(st, dict)]
+        rows.append(("walkway steps", f"{len(steps)} (L {steps.count('L')}, "
+                                      f"R {steps.count('R')})"))
+    return rows
+
+
+def warnings_of(data: ReportData, points: list[dict[str, Any]],
+                min_coverage_pct: float = 80.0) -> list[str]:
+    """The pipelines' notes, and checks of the results: low coverage, too few cycles,
+    missed or false events."""
+    out: list[str] = []
+    for doc in (data.rgbd, data.quality, data.bones):
+        for key in ("notes", "warnings"):
+            out += [str(w) for w in (doc or {}).get(key) or [] if str(w) not in out]
+    low = [p["name"] for p in points
+           if p["coverage"] is not None and float(p["coverage"]) < min_coverage_pct]
+    if low:
+        out.append(f"coverage below {min_coverage_pct:g} %: {', '.join(low)}")
+    a = data.analysis
+    if a is not None:
+        for side, n in (a.get("n_cycles") or {}).items():
+            if isinstance(n, int) and n < 2:
+                out.append(f"only {n} gait cycle(s) on side {side}")
+        for k, v in (a.get("event_check") or {}).items():
+            if k.endswith(("_missed", "_false")) and v:
+                out.append(f"{k.replace('_', ' ')}: {v:g}")
+    return out
+
+
+def bone_rows(bones: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per bone of ``bones.json``: the paper's length, the least-squares fit and its SD
+    (mm, None where not computed)."""
+    paper = bones.get("bone_lengths_mm_paper") or {}
+    fit = bones.get("bone_lengths_mm_least_squares") or {}
+    sd = bones.get("bone_lengths_sd_mm_least_squares") or {}
+    names = list(paper) + [n for n in fit if n not in paper]
+    return [{"name": n, "paper": fmt(paper.get(n), 1), "fit": fmt(fit.get(n), 1),
+             "sd": fmt(sd.get(n), 1)} for n in names]
+
+
+def segment_rows(analysis: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """Per segment of ``parameters.json``'s ``bone_lengths_m`` (joint-centre models):
+    mean and SD over the frames, millimetres."""
+    out = []
+    for name, v in ((analysis or {}).get("bone_lengths_m") or {}).items():
+        mean, sd = (list(v) + [None, None])[:2] if isinstance(v, list) else (v, None)
+        out.append({"name": name, "mean": fmt(None if mean is None else 1e3 * mean, 1),
+                    "sd": fmt(None if sd is None else 1e3 * sd, 1)})
+    return out
+
+
+def _scores(model, X: np.ndarray, classes: list[str]) -> tuple[list[float] | None, str]:
+    """Per-class scores of the first sample and what they are."""
+    if hasattr(model, "predict_proba"):
+        try:
+            return [float(v) for v in np.asarray(model.predict_proba(X))[0]], "probability"
+        except (AttributeError, ValueError, NotImplementedError):
+            pass
+    if hasattr(model, "decision_function"):
+        d = np.atleast_2d(np.asarray(model.decision_function(X), dtype=float))[0]
+        k = len(classes)
+        if k > 2 and len(d) == k * (k - 1) // 2:          # one-against-one: vote share
+            i, j = np.triu_indices(k, 1)
+            votes = np.bincount(np.where(d > 0, i, j), minlength=k)
+            return (votes / votes.sum()).tolist(), "one-against-one vote share"
+        if k == 2 and len(d) == 1:
+            p = 1.0 / (1.0 + np.exp(-d[0]))
+            return [1.0 - p, p], "logistic of the decision value"
+    return None, ""
+
+
+def classify_trial(data: ReportData, model_file) -> dict[str, Any]:
+    """Classify the trial's gait pattern with a model file from ``gaitscope classify
+    train`` (:func:`gaitscope.classify.persist.load_model`).
+
+    Returns
+    -------
+    dict
+        ``method``, ``predicted``, ``classes`` and ``scores`` (probabilities, or vote
+        shares of a one-against-one SVM; None if the estimator gives neither), ``what``
+        the scores are, and ``note`` (why there is no result, else None).
+
+    Raises
+    ------
+    InvalidInput
+        When the model file is unreadable (naming it).
+    """
+    from gaitscope.classify.methods import METHODS, method_input
+    from gaitscope.classify.persist import load_model
+
+    model, meta = load_model(model_file)
+    method = meta.get("method")
+    out: dict[str, Any] = {"model_file": str(model_file), "method": method, "predicted": None,
+                           "classes": [], "scores": None, "what": "", "note": None}
+    if method not in METHODS:
+        raise InvalidInput(f"the model file names no known method ({method!r})",
+                           source=model_file, field="meta.method")
+    if data.motion is None or data.events is None:
+        out["note"] = "the trial has no 3D joints or no events to classify"
+        return out
+    from gaitscope.classify.dataset import build_dataset
+    from gaitscope.data import Events
+
+    try:
+        t, s, k = data.events
+        ds = build_dataset([(data.motion, Events(t, s, k), "", data.name, data.name)],
+                           source=str(data.path))
+        X = method_input(ds, method)
+        pred = model.predict(X)
+    except (InvalidInput, ValueError, KeyError) as exc:
+        out["note"] = f"could not classify: {exc}"
+        return out
+    classes = [str(c) for c in getattr(model, "classes_", [])]
+    scores, what = _scores(model, X, classes)
+    out.update(predicted=str(pred[0]), classes=classes, scores=scores, what=what)
+    return out
