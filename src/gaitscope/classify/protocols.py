@@ -10,7 +10,9 @@
 
 :func:`evaluate` reports the accuracy mean ± SD over the runs and the confusion
 matrix summed over them.  Folds are independent and run serially in-process, or on a
-Dask cluster when a ``distributed.Client`` is given (:func:`dask_client` makes one).
+Dask cluster when a ``distributed.Client`` is given (:func:`dask_client` makes one; it is
+:func:`gaitscope.batch.cluster.dask_client`, the cluster helper the batch runner uses, so
+folds and trials can share one cluster).
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.metrics import confusion_matrix
 
-from gaitscope.errors import InvalidInput, MissingDependency
+from gaitscope.batch.cluster import dask_client
+from gaitscope.errors import InvalidInput
 
 __all__ = ["PROTOCOLS", "Fold", "ProtocolResult", "protocol_folds", "evaluate", "dask_client"]
 
@@ -219,34 +222,3 @@ def evaluate(estimator, X: np.ndarray, y: np.ndarray, subjects: np.ndarray, prot
     ok = counts > 0
     return ProtocolResult(protocol, hits[ok] / counts[ok], conf, tuple(map(str, classes)),
                           len(folds), elapsed)
-
-
-def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
-                threads_per_worker: int = 1):
-    """A ``dask.distributed.Client``: to ``scheduler`` if given, else on a new LocalCluster.
-
-    Parameters
-    ----------
-    scheduler
-        Address of a running scheduler (``"tcp://host:8786"``).
-    n_workers, threads_per_worker
-        Size of the LocalCluster (default: one worker per core).
-
-    Returns
-    -------
-    distributed.Client
-        Close it (or use it as a context manager) when done.
-    """
-    try:
-        from distributed import Client
-    except ImportError:  # pragma: no cover - the [dist] extra is missing
-        raise MissingDependency("distributed", "dist") from None
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s")
-        except OSError as e:
-            raise InvalidInput(f"cannot reach the Dask scheduler ({e})", source=scheduler,
-                               field="scheduler") from None
-    # a Client given cluster keywords starts its own LocalCluster and closes it with itself
-    return Client(n_workers=n_workers, threads_per_worker=threads_per_worker, processes=True,
-                  dashboard_address=None)

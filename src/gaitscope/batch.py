@@ -1,1 +1,0 @@
-"""Run a pipeline over a cohort of trials on Dask (LocalCluster by default, any scheduler)."""
