@@ -31,10 +31,12 @@ console = Console()
 
 
 def _add_subcommands() -> None:
+    from gaitscope.batch.cli import batch_command
     from gaitscope.classify.cli import classify_app
 
     app.add_typer(classify_app, name="classify",
                   help="Abnormal-gait recognition (seed 001): train, evaluate, predict.")
+    app.command("batch")(batch_command)
 
 
 _add_subcommands()
@@ -630,7 +632,36 @@ def demo(
     for row in result.rows:
         table.add_row(*row)
     console.print(table)
-    _print_files(result.files)
+    from gaitscope.report import write_report
+
+    with console.status("writing the report…"):
+        report = write_report(Path(out) / "analysis", Path(out) / "report.html",
+                              title="Gait report — gaitscope demo")
+    _print_files([*result.files, report])
+    console.print(f"report: {report}")
+
+
+@app.command()
+def report(
+    result_dir: Annotated[Path, typer.Argument(
+        help="A result folder of analyze, mocap, rgbd, walkway or demo (or a session "
+             "folder holding several).")],
+    out: Annotated[Path, typer.Option(help="The HTML file to write.")] = Path("report.html"),
+    model: Annotated[Path | None, typer.Option(
+        help="A model of 'gaitscope classify train': adds the gait class and its "
+             "scores (RGB-D results).")] = None,
+    title: Annotated[str | None, typer.Option(help="Page title.")] = None,
+    pdf: Annotated[Path | None, typer.Option(help="Also write the figures and tables "
+                                                   "to this PDF.")] = None,
+) -> None:
+    """A self-contained clinical gait report (HTML, opens offline) of a result folder."""
+    from gaitscope.report import write_pdf, write_report
+
+    with console.status("building the report…"):
+        files = [write_report(result_dir, out, model=model, title=title)]
+        if pdf is not None:
+            files.append(write_pdf(result_dir, pdf, model=model))
+    _print_files(files)
 
 
 def _one_line(text: str) -> str:
