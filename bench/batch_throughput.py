@@ -50,6 +50,7 @@ def plain(jobs, out: Path) -> float:
 
 
 def main() -> None:
+    """Measure and print the table (module notes); every figure is measured in this run."""
     from gaitscope.batch import client, run_batch, twin_jobs
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -94,7 +95,8 @@ def main() -> None:
                     times.append(time.perf_counter() - t0)
                     own[workers] = min(own.get(workers, np.inf),
                                        workers * times[-1] - _pipeline_s(result))
-                    assert len(result.done) == n, result.failed
+                    if len(result.done) != n:           # a timing of failures means nothing
+                        raise SystemExit(f"batch failed: {result.failed}")
             rows.append((f"LocalCluster, {workers} worker process(es)", min(times), start))
     print(f"{'':42s} {'time s':>8s} {'trials/s':>9s} {'vs serial':>9s}")
     for name, t, start in rows:

@@ -148,3 +148,18 @@ def test_classification_folds_run_on_the_batch_cluster(cluster_client):
     np.testing.assert_array_equal(dist.accuracies, serial.accuracies)
     np.testing.assert_array_equal(dist.confusion, serial.confusion)
     assert serial.n_folds == 3
+
+
+def test_bad_walkway_corners_fail_once_naming_the_file(scene_root, tmp_path):
+    """Malformed input is a deterministic failure: reported with its file, not retried."""
+    import json
+
+    src = scene_root / "walkway" / "S02_normal_01"
+    trial = Path(shutil.copytree(src, tmp_path / "in" / src.name))
+    doc = json.loads((trial / "frame_corners.json").read_text())
+    doc = {k: [*v, 1.0] for k, v in doc.items()}              # [u, v, ?]: shape (4, 3)
+    (trial / "frame_corners.json").write_text(json.dumps(doc))
+    (job,) = discover_trials(tmp_path / "in", "walkway")
+    result = run_batch([job], tmp_path / "out", serial=True, retries=3)
+    (bad,) = result.failed
+    assert bad.error.startswith("InvalidInput") and "frame_corners.json: corners" in bad.error

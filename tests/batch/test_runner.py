@@ -133,8 +133,15 @@ def test_twin_jobs_generate_the_cohort_on_the_workers(tmp_path, cluster_client):
     assert len(dist.done) == 6 and not dist.failed
     assert (tmp_path / "dist" / "cohort.csv").read_bytes() == \
         (tmp_path / "serial" / "cohort.csv").read_bytes()
-    speeds = [r["speed_m_s"] for r in read_cohort_csv(tmp_path / "dist" / "cohort.csv")]
-    assert all(0.5 < v < 2.0 for v in speeds)          # adult walking speeds, m/s
+    # the worker's trial is the twin's trial: the table holds its analysis exactly
+    from gaitscope.batch.tasks import _twin_trial
+
+    rows = {r["trial_id"]: r for r in read_cohort_csv(tmp_path / "dist" / "cohort.csv")}
+    for job in (jobs[0], jobs[-1]):
+        direct = analyze_trial(_twin_trial(dict(job.twin)))
+        assert rows[job.trial_id]["speed_m_s"] == direct.parameters.speed_m_s
+        assert rows[job.trial_id]["condition"] == job.twin["pattern"]
+    assert all(0.5 < r["speed_m_s"] < 2.0 for r in rows.values())   # adult speeds, m/s
     assert len(run_batch(jobs, tmp_path / "dist", serial=True).skipped) == 6
     assert job_hash(twin_jobs(3, seed=5)[0]) != job_hash(twin_jobs(3, seed=4)[0])
 
@@ -176,3 +183,58 @@ def test_a_killed_batch_resumes(tmp_path):
     assert {o.trial_id for o in resumed.skipped} == finished
     assert len(resumed.done) == 20 - len(finished) and not resumed.failed
     assert _leftovers(out) == []
+
+
+def test_hash_ignores_paths_and_times_but_not_content(cohort_dir, tmp_path):
+    """Moving or touching a cohort keeps its hashes; a changed static trial does not."""
+    import os
+    import shutil
+
+    (cohort_dir / CORRUPT).unlink()
+    shutil.copy(cohort_dir / "S01_normal_01.c3d", cohort_dir / "S01_static_01.c3d")
+    before = {j.trial_id: job_hash(j) for j in discover_trials(cohort_dir, "analyze")}
+    moved = Path(shutil.move(cohort_dir, tmp_path / "elsewhere"))
+    for f in moved.iterdir():
+        os.utime(f, (1e9, 1e9))
+    after = {j.trial_id: job_hash(j) for j in discover_trials(moved, "analyze")}
+    assert after == before and len(set(after.values())) == 6
+    static = moved / "S01_static_01.c3d"
+    static.write_bytes(static.read_bytes()[:-1] + b"\1")
+    changed = {j.trial_id: job_hash(j) for j in discover_trials(moved, "analyze")}
+    assert [t for t in changed if changed[t] != before[t]] == ["S01_drop_foot_01",
+                                                              "S01_normal_01"]
+
+
+def test_a_running_attempt_keeps_its_folder_and_a_failed_rename_keeps_the_old_result(
+        tmp_path):
+    from gaitscope.batch.tasks import _publish, remove_stale, run_job
+
+    (job,) = twin_jobs(1)
+    out = tmp_path / "out"
+    out.mkdir()
+    other = out / f"{job.trial_id}.tmp-other"        # another attempt, still running
+    other.mkdir()
+    assert run_job(job, out).status == "done"
+    assert other.is_dir()                            # run_job never removes it
+    before = (out / job.trial_id / "parameters.json").read_bytes()
+    with pytest.raises(OSError):                     # the new folder vanished: rename fails
+        _publish(out / "gone", out / job.trial_id, "another hash")
+    assert (out / job.trial_id / "parameters.json").read_bytes() == before
+    unrelated = out / "S99_normal_01.tmp-x"
+    unrelated.mkdir()
+    assert remove_stale(out, [job.trial_id]) == [other]
+    assert _leftovers(out) == [unrelated.name]
+
+
+def test_unreadable_cohort_csv_and_scheduler_name_the_field(tmp_path):
+    from gaitscope.batch.cluster import dask_client
+
+    bad = tmp_path / "cohort.csv"
+    bad.write_text("trial_id,speed_m_s\na,fast\n", encoding="utf-8")
+    with pytest.raises(InvalidInput) as e:
+        read_cohort_csv(bad)
+    assert e.value.field == "speed_m_s" and str(bad) in str(e.value)
+    pytest.importorskip("distributed")
+    with pytest.raises(InvalidInput) as e:
+        dask_client("nonsense://nowhere:1")
+    assert e.value.field == "scheduler"

@@ -23,8 +23,8 @@ class _Page(HTMLParser):
     def __init__(self, text: str) -> None:
         super().__init__()
         self.title, self.sections, self.keys, self.images, self.external = "", [], {}, [], []
-        self.articles, self.bones = [], []
-        self._key = self._in_title = None
+        self.articles, self.bones, self.bone_cells = [], [], {}
+        self._key = self._in_title = self._bone = None
         self.feed(text)
 
     def handle_starttag(self, tag, attrs):
@@ -37,6 +37,10 @@ class _Page(HTMLParser):
             self.articles.append(a.get("data-setup"))
         if "data-bone" in a:
             self.bones.append(a["data-bone"])
+            self._bone = a["data-bone"]
+            self.bone_cells[self._bone] = []
+        if tag == "td" and self._bone is not None:
+            self.bone_cells[self._bone].append("")
         if "data-key" in a:
             self._key = a["data-key"]
             self.keys[self._key] = ""
@@ -51,12 +55,16 @@ class _Page(HTMLParser):
             self._in_title = False
         if tag in ("td", "strong"):
             self._key = None
+        if tag == "tr":
+            self._bone = None
 
     def handle_data(self, data):
         if self._in_title:
             self.title += data
         if self._key is not None:
             self.keys[self._key] += data.strip()
+        if self._bone is not None and self.bone_cells[self._bone]:
+            self.bone_cells[self._bone][-1] += data.strip()
 
 
 @pytest.fixture(scope="module")
@@ -144,9 +152,25 @@ def test_analysis_report_sections_and_numbers(analysis_dir, analysis_report):
 
 
 def test_toe_off_from_events_matches_stance(analysis_dir):
+    """The same events give the same stance: only events.csv's 1 µs rounding differs."""
     data = load_result(analysis_dir)
-    stance = data.parameters["stance_pct_L_mean"]
-    assert np.mean(data.toe_off_pct("L")) == pytest.approx(stance, abs=1.0)
+    for side in "LR":
+        stance = data.parameters[f"stance_pct_{side}_mean"]
+        pct = data.toe_off_pct(side)
+        assert len(pct) == data.analysis["n_cycles"][side]
+        assert np.mean(pct) == pytest.approx(stance, abs=1e-3), side
+
+
+def test_cycles_are_read_with_their_percent_axis(analysis_dir):
+    """cycles_<side>.csv round-trips: 101 points per cycle, 0 … 100 %, degrees as written."""
+    data = load_result(analysis_dir)
+    cyc, names = data.cycles["L"]
+    assert cyc.shape == (data.analysis["n_cycles"]["L"], 101, len(names))
+    rows = (analysis_dir / "cycles_L.csv").read_text().splitlines()
+    k = names.index("knee_flexion_l")
+    last = rows[1 + 100].split(",")                  # cycle 0, 100 %
+    assert (last[0], last[1]) == ("0", "100")
+    assert cyc[0, 100, k] == pytest.approx(float(last[2 + k]), abs=0)
 
 
 def test_rgbd_report_path_quality_and_classification(rgbd_dir, tmp_path):
@@ -168,7 +192,16 @@ def test_rgbd_report_path_quality_and_classification(rgbd_dir, tmp_path):
     page = _Page(out.read_text())
     assert {"path", "classification", "quality"} <= set(page.sections)
     assert page.articles == ["rgbd"]
-    assert page.keys["predicted"] in ("normal", "drop_foot", "in_toeing")
+    # the page shows the model's own prediction for this trial, and vote shares summing to 1
+    from gaitscope.data import Events
+    from gaitscope.report.sections import classify_trial
+
+    data = load_result(rgbd_dir)
+    own = build_dataset([(data.motion, Events(*data.events), "", data.name, data.name)])
+    assert page.keys["predicted"] == str(model.predict(method_input(own, "svm"))[0])
+    c = classify_trial(data, model_file)
+    assert c["predicted"] == page.keys["predicted"] and len(c["scores"]) == 3
+    assert sum(c["scores"]) == pytest.approx(1.0, abs=1e-12)
     text = out.read_text()
     assert "one-against-one vote share" in text and "test note" in text
     assert "depth valid %" in text and "frames filled (Kalman)" in text
@@ -181,7 +214,12 @@ def test_walkway_report_bones(walkway_dir):
     page = _Page(html)
     assert page.articles == ["walkway"] and "bones" in page.sections
     assert page.bones[:3] == ["shoulder_width", "upper_arm", "forearm"]
-    assert "430.0" in html and "a note" in html               # thigh, mm; the writer's note
+    # thigh: 0.43 m written → 430.0 mm shown; no least-squares fit in this result
+    _, paper, fit, sd = page.bone_cells["thigh"]
+    assert float(paper) == pytest.approx(430.0, abs=0.05)
+    assert fit == sd == "not available"
+    assert page.bone_cells["trunk"][1] == "not available"     # NaN in, never 0
+    assert "a note" in html                                   # the writer's note
     assert "Spatiotemporal parameters: not available" in html
     assert "Kinematic curves: not available" in html
 
@@ -229,9 +267,21 @@ def test_corrupt_parameters_raise_naming_the_file_and_nothing_is_written(analysi
 
 @pytest.mark.parametrize("name,text,field", [
     ("cycles_L.csv", "cycle,percent,knee_flexion_l\n0,0,abc\n", "rows"),
-    ("events.csv", "time_s,side\n0.1,L\n", "time_s"),
+    ("cycles_L.csv", "cycle,percent,knee_flexion_l\nnan,0,1\n", "cycle"),
+    ("cycles_L.csv", "cycle,percent,knee_flexion_l\n0,1,1\n0,0,2\n", "percent"),
+    ("cycles_L.csv", "cycle,percent,knee_flexion_l\n1,0,1\n0,0,2\n", "cycle"),
+    ("events.csv", "time_s,side\n0.1,L\n", "kind"),
+    ("events.csv", "time_s,side,kind\ninf,L,heel_strike\n", "time_s"),
+    ("parameters.json", '{"parameters": {}, "gvs_deg": {"L": {"knee_flexion_l": "x"}}}',
+     "gvs_deg.L.knee_flexion_l"),
+    ("parameters.json", '{"parameters": {}, "event_check": {"toe_off_missed": "two"}}',
+     "event_check.toe_off_missed"),
+    ("parameters.json", '{"parameters": {}, "bone_lengths_m": {"thigh": ["x", 0]}}',
+     "bone_lengths_m.thigh"),
     ("bones.json", '{"bone_lengths_mm_paper": {"thigh": "long"}}',
      "bone_lengths_mm_paper.thigh"),
+    ("reconstruction.json", '{"offsets_ms": [0.0, "late"]}', "offsets_ms[1]"),
+    ("rgbd.json", '{"camera_path_m": [[0, 0, 1], [0, 1]]}', "camera_path_m[1]"),
 ])
 def test_corrupt_result_files_are_named(analysis_dir, tmp_path, name, text, field):
     d = tmp_path / "bad"
@@ -243,8 +293,16 @@ def test_corrupt_result_files_are_named(analysis_dir, tmp_path, name, text, fiel
 
 
 def test_pdf_of_the_same_figures(analysis_dir, tmp_path):
+    import re
+
+    from gaitscope.report.html import trial_figures
+
     out = write_pdf(analysis_dir, tmp_path / "r.pdf")
-    assert out.read_bytes()[:5] == b"%PDF-" and out.stat().st_size > 10_000
+    pdf = out.read_bytes()
+    n_figures = sum(f is not None for f in trial_figures(load_result(analysis_dir)).values())
+    assert pdf[:5] == b"%PDF-" and n_figures >= 3
+    assert len(re.findall(rb"/Type\s*/Page\b(?!s)", pdf)) == 1 + n_figures  # table + figures
+    assert [p.name for p in tmp_path.iterdir()] == ["r.pdf"]             # no temporary left
 
 
 def test_chromium_renders_the_report(analysis_dir, analysis_report, tmp_path):

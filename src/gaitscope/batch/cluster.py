@@ -12,6 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:                                  # the [dist] extra; not imported at run time
+    from distributed import Client
 
 from gaitscope.errors import InvalidInput, MissingDependency
 
@@ -19,7 +23,7 @@ __all__ = ["dask_client", "client"]
 
 
 def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
-                threads_per_worker: int = 1, processes: bool = True):
+                threads_per_worker: int = 1, processes: bool = True) -> Client:
     """A ``dask.distributed.Client``: to ``scheduler`` if given, else on a new LocalCluster.
 
     Parameters
@@ -45,7 +49,7 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
     if scheduler:
         try:
             return Client(scheduler, timeout="10s")
-        except OSError as e:
+        except (OSError, ValueError, TypeError) as e:   # unreachable, or a malformed address
             raise InvalidInput(f"cannot reach the Dask scheduler ({e})", source=scheduler,
                                field="scheduler") from None
     if n_workers is not None and n_workers < 1:
@@ -58,9 +62,18 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
 
 @contextmanager
 def client(scheduler: str | None = None, *, n_workers: int | None = None,
-           threads_per_worker: int = 1, processes: bool = True) -> Iterator:
+           threads_per_worker: int = 1, processes: bool = True) -> Iterator[Client]:
     """:func:`dask_client` as a context manager: the client (and a LocalCluster it
     started) is closed on exit; a remote scheduler and its workers keep running.
+
+    Parameters
+    ----------
+    scheduler, n_workers, threads_per_worker, processes
+        As for :func:`dask_client`.
+
+    Yields
+    ------
+    distributed.Client
 
     Examples
     --------

@@ -275,25 +275,50 @@ def twin_jobs(n_subjects: int, *, seed: int = 0, patterns: Sequence[str] = ("nor
 
 
 def _feed_path(h: Any, role: str, path: Path) -> None:
+    """Feed ``path``'s bytes to ``h``: a file as ``role, size, bytes`` (the size keeps file
+    boundaries unambiguous), a folder file by file under ``role/relative/name``."""
     if path.is_dir():
         for f in sorted(q for q in path.rglob("*") if q.is_file()):
             _feed_path(h, f"{role}/{f.relative_to(path).as_posix()}", f)
         return
-    h.update(f"\0{role}\0".encode())
     try:
         with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            h.update(f"\0{role}\0{size}\0".encode())
+            n = 0
             for chunk in iter(lambda: fh.read(1 << 20), b""):
                 h.update(chunk)
+                n += len(chunk)
     except OSError as e:
         raise InvalidInput(f"cannot read ({e.strerror or e})", source=path,
                            field=role) from None
+    if n != size:
+        raise InvalidInput(f"changed while it was read ({size} bytes, then {n})",
+                           source=path, field=role)
 
 
 def job_hash(job: TrialJob) -> str:
-    """SHA-256 (hex) of the job's input bytes (files; folders file by file, with their
-    relative names), pipeline, options, twin coordinates and the gaitscope version.
+    """Content hash that decides whether a trial's outputs are up to date.
 
-    Paths themselves are not hashed: moving a cohort folder keeps its results valid.
+    Hashed: the input files' bytes (folders file by file, with their relative names),
+    the input roles, pipeline, options, twin coordinates and the gaitscope version.
+    Not hashed: paths, file times, ``trial_id``, subject and condition (they come from
+    the paths) — moving or touching a cohort folder keeps its results valid.
+
+    Parameters
+    ----------
+    job
+        The trial.
+
+    Returns
+    -------
+    str
+        SHA-256, 64 hex digits.
+
+    Raises
+    ------
+    InvalidInput
+        When an input cannot be read (naming the file and its role).
     """
     from gaitscope import __version__
 

@@ -8,6 +8,11 @@ run_job`), collects outcomes as they complete, and writes into the output folder
 - ``failures.csv``: ``trial_id, source, error`` of every failed trial (header only
   when none failed).
 
+Folders a killed earlier run left (``<trial_id>.tmp-*``, ``.old-*``) are removed before
+and after the batch (:func:`~gaitscope.batch.tasks.remove_stale`).  One output folder
+takes one batch at a time: two batches writing into it at once may remove each other's
+temporary folders.
+
 One bad trial never stops the batch.  Bad input (a
 :class:`~gaitscope.errors.GaitscopeError`) fails its trial at once; any other error
 (and a worker lost mid-trial) is retried ``retries`` times — by Dask
@@ -23,9 +28,10 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from gaitscope.batch.jobs import TrialJob
-from gaitscope.batch.tasks import TrialOutcome, one_line, run_job
+from gaitscope.batch.tasks import TrialOutcome, one_line, remove_stale, run_job
 from gaitscope.errors import InvalidInput
 
 __all__ = ["BatchResult", "run_batch", "FAILURES_FILE"]
@@ -93,7 +99,7 @@ def _serial(jobs: Sequence[TrialJob], out: Path, retries: int, force: bool,
         report(outcome)
 
 
-def _distributed(client, jobs: Sequence[TrialJob], out: Path, retries: int, force: bool,
+def _distributed(client: Any, jobs: Sequence[TrialJob], out: Path, retries: int, force: bool,
                  report: Callable[[TrialOutcome], None]) -> None:
     from distributed import as_completed
 
@@ -119,12 +125,12 @@ def _write_failures(failed: Sequence[TrialOutcome], out: Path) -> Path:
     for o in sorted(failed, key=lambda o: o.trial_id):
         w.writerow([o.trial_id, o.source, o.error])
     with atomic_path(out / FAILURES_FILE) as tmp:
-        tmp.write_text(buf.getvalue())
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
     return out / FAILURES_FILE
 
 
 def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
-              client=None, scheduler: str | None = None, n_workers: int | None = None,
+              client: Any = None, scheduler: str | None = None, n_workers: int | None = None,
               retries: int = 1, serial: bool = False, force: bool = False,
               progress: ProgressCallback | None = None, table: bool = True) -> BatchResult:
     """Run every job, skipping those whose outputs are up to date (module notes).
@@ -166,6 +172,7 @@ def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    remove_stale(out, ids)                        # left by a killed earlier run
     by_id: dict[str, TrialOutcome] = {}
 
     def report(outcome: TrialOutcome) -> None:
@@ -182,6 +189,7 @@ def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
 
         with make_client(scheduler, n_workers=n_workers) as c:
             _distributed(c, jobs, out, retries, force, report)
+    remove_stale(out, ids)                        # left by a worker lost mid-trial
     result = BatchResult([by_id[i] for i in ids])
     if table:
         from gaitscope.batch.table import write_cohort_table

@@ -89,10 +89,29 @@ def _csv_text(cols: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
 
 def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.PathLike[str], *,
                        name: str = "cohort") -> list[Path]:
-    """Write ``out_dir/<name>.csv`` and ``<name>.parquet`` atomically; returns both paths.
+    """Write ``out_dir/<name>.csv`` and ``<name>.parquet``, each atomically.
 
     Floats are written in full precision (``repr``), so the CSV and the Parquet file
     hold the same numbers.
+
+    Parameters
+    ----------
+    rows
+        Summary rows (:func:`cohort_table`).
+    out_dir
+        Folder to write into (created).
+    name
+        File stem.
+
+    Returns
+    -------
+    list of Path
+        ``[csv_path, parquet_path]``.
+
+    Raises
+    ------
+    MissingDependency
+        Without pyarrow (the ``[dist]`` extra).
     """
     from gaitscope.errors import MissingDependency
     from gaitscope.io._common import atomic_path
@@ -107,7 +126,7 @@ def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.Path
     out.mkdir(parents=True, exist_ok=True)
     csv_path, pq_path = out / f"{name}.csv", out / f"{name}.parquet"
     with atomic_path(csv_path) as tmp:
-        tmp.write_text(_csv_text(cols, table_rows))
+        tmp.write_text(_csv_text(cols, table_rows), encoding="utf-8")
     types = {c: pa.string() if c in _TEXT else pa.int64() if c in INT_COLUMNS
              else pa.float64() for c in cols}
     table = pa.table({c: pa.array([r[c] for r in table_rows], type=types[c]) for c in cols})
@@ -117,19 +136,45 @@ def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.Path
 
 
 def read_cohort_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
-    """Rows of a cohort CSV written by :func:`write_cohort_table`, typed as written
-    (text, int, float; empty numbers → ``None``)."""
-    with open(path, newline="") as f:
+    """Rows of a cohort CSV written by :func:`write_cohort_table`.
+
+    Parameters
+    ----------
+    path
+        The ``cohort.csv`` file.
+
+    Returns
+    -------
+    list of dict
+        One dict per row, typed as written: text, int (:data:`INT_COLUMNS`), float;
+        empty numbers → ``None``.
+
+    Raises
+    ------
+    InvalidInput
+        Naming the file (and the column) when it is unreadable or a number is not one.
+    """
+    from gaitscope.errors import InvalidInput
+    from gaitscope.io._common import reading
+
+    with reading(path, "cohort CSV"), open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     out = []
-    for r in rows:
+    for line, r in enumerate(rows, start=2):
         typed: dict[str, Any] = {}
         for c, v in r.items():
+            if c is None or v is None:
+                raise InvalidInput(f"line {line} does not have one value per column",
+                                   source=path, field="rows")
             if c in _TEXT:
                 typed[c] = v
             elif v == "":
                 typed[c] = None
             else:
-                typed[c] = int(v) if c in INT_COLUMNS else float(v)
+                try:
+                    typed[c] = int(v) if c in INT_COLUMNS else float(v)
+                except ValueError:
+                    raise InvalidInput(f"line {line}: expected a number, got {v!r}",
+                                       source=path, field=c) from None
         out.append(typed)
     return out

@@ -2,10 +2,17 @@
 
 :func:`run_job` checks ``out/<trial_id>/batch.json``: when its hash equals the job's
 (:func:`~gaitscope.batch.jobs.job_hash`) the trial is skipped.  Otherwise the pipeline
-runs and writes into ``out/<trial_id>.tmp-XXXX/``, then ``batch.json`` (hash, status,
-summary row, time) is written there and the folder renamed onto ``out/<trial_id>/``
-(an older result is renamed aside first and removed after).  A failing trial leaves
-no folder behind and an older result untouched.
+runs and writes into a fresh ``out/<trial_id>.tmp-XXXX/``, then ``batch.json`` (hash,
+status, summary row, time) is written there and the folder renamed onto
+``out/<trial_id>/`` (an older result is first renamed into ``out/<trial_id>.old-XXXX/``,
+put back if the rename fails, and removed after).  A failing trial leaves no folder
+behind and an older result untouched.
+
+A run killed mid-trial can leave a ``.tmp-`` or ``.old-`` folder behind;
+:func:`remove_stale` removes them.  :func:`~gaitscope.batch.runner.run_batch` calls it
+once before and once after the batch — never :func:`run_job` itself, which could
+otherwise delete the folder of another attempt of the same trial still running (Dask
+may run a task twice when it wrongly thinks a worker lost).
 
 Everything heavy is imported inside the functions (they run on Dask workers), and a
 worker returns a small :class:`TrialOutcome` (the summary row), never arrays.
@@ -18,6 +25,7 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,10 +35,12 @@ import numpy as np
 from gaitscope.batch.jobs import TrialJob, job_hash
 from gaitscope.errors import GaitscopeError, InvalidInput
 
-__all__ = ["TrialOutcome", "run_job", "run_pipeline", "BATCH_FILE", "one_line"]
+__all__ = ["TrialOutcome", "run_job", "run_pipeline", "remove_stale", "analysis_row",
+           "BATCH_FILE", "one_line"]
 
 BATCH_FILE = "batch.json"
 """Name of the per-trial record (hash, status, row) inside ``out/<trial_id>/``."""
+_TMP, _OLD = ".tmp-", ".old-"
 
 _METRICS = ("stride_length_m", "step_length_m", "stride_time_s", "stance_pct",
             "double_support_pct", "step_width_m")
@@ -79,13 +89,14 @@ def _as_trial(path: str):
     raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
 
 
-def _camera(path: str):
+def _camera(path: str, field: str = "camera"):
+    """The :class:`~gaitscope.data.CameraRig` of a calibration file (one camera or more)."""
     from gaitscope import io
 
     rig = io.read(path)
     if type(rig).__name__ != "CameraRig" or len(rig) < 1:
         raise InvalidInput(f"holds a {type(rig).__name__}, not a camera calibration",
-                           source=path, field="camera")
+                           source=path, field=field)
     return rig
 
 
@@ -159,10 +170,7 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
         from gaitscope import io
         from gaitscope.pipelines.mocap import run_mocap, write_mocap
 
-        rig = io.read(inp["calibration"])
-        if type(rig).__name__ != "CameraRig":
-            raise InvalidInput(f"holds a {type(rig).__name__}, not a calibration",
-                               source=inp["calibration"], field="calibration")
+        rig = _camera(inp["calibration"], "calibration")
         drop = io.read(inp["drop"]) if "drop" in inp else None
         result = run_mocap(io.read(inp["tracks"]), rig, drop=drop, cutoff_hz=o["cutoff_hz"],
                            level=o["level"], max_reprojection_px=o["max_reprojection_px"],
@@ -186,6 +194,7 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
             build_map,
             read_frames,
             read_poses,
+            rgbd_quality,
             run_rgbd,
             write_rgbd,
         )
@@ -209,9 +218,9 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
             row, flags = analysis_row(result.analysis)
         else:
             row, flags = {"model": ""}, ["no_analysis"]
-        lost = float(np.mean(result.modes == "lost"))
-        row["camera_lost_pct"] = 100 * lost     # (timings stay in rgbd.json: not reproducible)
-        if lost > 0.2:
+        # quality.json's own figure; timings stay in rgbd.json (not reproducible)
+        row["camera_lost_pct"] = rgbd_quality(result)["lost_pct"]
+        if row["camera_lost_pct"] > 20.0:
             flags.append("camera_lost")
         return {**row, "flags": flags}
     if job.pipeline == "walkway":
@@ -221,11 +230,14 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
 
         cam = _camera(inp["camera"])[0]
         try:
-            doc = json.loads(Path(inp["frame_corners"]).read_text())
+            doc = json.loads(Path(inp["frame_corners"]).read_text(encoding="utf-8"))
             px = np.array([doc[k] for k in "abcd"], dtype=float)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise InvalidInput(f"expected corners a, b, c, d as [u, v] ({exc})",
                                source=inp["frame_corners"], field="corners") from None
+        if px.shape != (4, 2) or not np.isfinite(px).all():   # bad input: never retried
+            raise InvalidInput(f"expected corners a, b, c, d as finite [u, v], got shape "
+                               f"{px.shape}", source=inp["frame_corners"], field="corners")
         kp = read_openpose(inp["keypoints"], rate_hz=o["rate_hz"])
         result = run_walkway(io.read(inp["pressure"]), kp, cam, px, side=o["side"])
         write_walkway(result, out_dir)
@@ -243,29 +255,91 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
 
 def _read_record(folder: Path) -> dict[str, Any] | None:
     try:
-        return json.loads((folder / BATCH_FILE).read_text())
+        doc = json.loads((folder / BATCH_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+    return doc if isinstance(doc, dict) else None
 
 
-def _publish(tmp: Path, final: Path) -> None:
-    """Rename ``tmp`` onto ``final``; an existing ``final`` is moved aside, then removed."""
+def _publish(tmp: Path, final: Path, digest: str) -> None:
+    """Rename ``tmp`` onto ``final``; an existing ``final`` is moved aside, then removed.
+
+    If the rename fails the older result is put back, unless another attempt of the
+    same job (same ``digest``) published its result in between: then that one stays.
+    """
     old = None
     if final.exists():
-        old = Path(tempfile.mkdtemp(prefix=f"{final.name}.old-", dir=final.parent))
-        os.replace(final, old / "previous")
-    os.replace(tmp, final)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        old = Path(tempfile.mkdtemp(prefix=f"{final.name}{_OLD}", dir=final.parent))
+        try:
+            os.replace(final, old / "previous")
+        except FileNotFoundError:                 # another attempt moved it just now
+            pass
+    try:
+        os.replace(tmp, final)
+    except OSError:
+        record = _read_record(final)
+        if record is None or record.get("hash") != digest:
+            if old is not None and (old / "previous").exists() and not final.exists():
+                os.replace(old / "previous", final)
+            raise
+    finally:
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def remove_stale(out_dir: str | os.PathLike[str], trial_ids: Iterable[str]) -> list[Path]:
+    """Remove the ``<trial_id>.tmp-*`` and ``<trial_id>.old-*`` folders of ``trial_ids``
+    that an interrupted run left in ``out_dir``.
+
+    Call it only while no attempt of these trials runs (module notes).
+
+    Parameters
+    ----------
+    out_dir
+        The batch's output folder.
+    trial_ids
+        The trials whose leftovers to remove (others' are kept).
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    out = Path(out_dir)
+    ids = set(trial_ids)
+    if not out.is_dir():
+        return []
+    removed = []
+    for p in sorted(out.iterdir()):
+        for mark in (_TMP, _OLD):
+            tid, sep, _ = p.name.rpartition(mark)
+            if sep and tid in ids and p.is_dir():
+                shutil.rmtree(p, ignore_errors=True)
+                removed.append(p)
+                break
+    return removed
 
 
 def run_job(job: TrialJob, out_dir: str | os.PathLike[str], *, force: bool = False
             ) -> TrialOutcome:
     """Run one trial (module notes): skipped when up to date, else run and published.
 
-    A :class:`~gaitscope.errors.GaitscopeError` (bad input: retrying cannot help) comes
-    back as a ``"failed"`` outcome; any other exception is raised, so that the caller
-    (Dask, or the serial loop) can retry it.
+    Parameters
+    ----------
+    job
+        The trial.
+    out_dir
+        The batch's output folder; the results go to ``out_dir/<trial_id>/``.
+    force
+        Run even when the outputs are up to date.
+
+    Returns
+    -------
+    TrialOutcome
+        ``"done"``, ``"skipped"``, or ``"failed"`` for a
+        :class:`~gaitscope.errors.GaitscopeError` (bad input: retrying cannot help).
+        Any other exception is raised, so that the caller (Dask, or the serial loop)
+        can retry it.
     """
     out = Path(out_dir)
     final = out / job.trial_id
@@ -279,9 +353,7 @@ def run_job(job: TrialJob, out_dir: str | os.PathLike[str], *, force: bool = Fal
             and record.get("status") == "done":
         return TrialOutcome(job.trial_id, job.source, "skipped", record.get("row", {}))
     out.mkdir(parents=True, exist_ok=True)
-    for stale in out.glob(f"{job.trial_id}.tmp-*"):       # an interrupted earlier run
-        shutil.rmtree(stale, ignore_errors=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f"{job.trial_id}.tmp-", dir=out))
+    tmp = Path(tempfile.mkdtemp(prefix=f"{job.trial_id}{_TMP}", dir=out))
     t0 = time.perf_counter()
     try:
         columns = run_pipeline(job, tmp)
@@ -293,13 +365,11 @@ def run_job(job: TrialJob, out_dir: str | os.PathLike[str], *, force: bool = Fal
                "options": dict(job.options),
                "twin": None if job.twin is None else dict(job.twin),
                "elapsed_s": elapsed, "row": row}
-        (tmp / BATCH_FILE).write_text(json.dumps(doc, indent=1))
-        _publish(tmp, final)
+        (tmp / BATCH_FILE).write_text(json.dumps(doc, indent=1), encoding="utf-8")
+        _publish(tmp, final, digest)
     except GaitscopeError as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
         return TrialOutcome(job.trial_id, job.source, "failed", error=one_line(exc),
                             elapsed_s=time.perf_counter() - t0)
-    except BaseException:
+    finally:                                      # gone after a rename; else partial
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return TrialOutcome(job.trial_id, job.source, "done", row, elapsed_s=elapsed)

@@ -69,17 +69,19 @@ def screenshot(html: str | os.PathLike[str], png: str | os.PathLike[str], *,
     for flag in _FLAGS:
         opts.add_argument(flag)
     opts.add_argument(f"--window-size={size[0]},{size[1]}")
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     profile = tempfile.mkdtemp(prefix="gaitscope-chromium-")
     opts.add_argument(f"--user-data-dir={profile}")
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(chromedriver), options=opts)
     try:
-        driver.set_page_load_timeout(timeout_s)
-        driver.get(Path(html).resolve().as_uri())
-        title = driver.title
-        log = driver.get_log("browser")
-        driver.save_screenshot(os.fspath(png))
-    finally:
-        driver.quit()
+        driver = webdriver.Chrome(service=Service(chromedriver), options=opts)
+        try:
+            driver.set_page_load_timeout(timeout_s)
+            driver.get(Path(html).resolve().as_uri())
+            title = driver.title
+            log = driver.get_log("browser")
+            driver.save_screenshot(os.fspath(png))
+        finally:
+            driver.quit()
+    finally:                                  # also when the browser fails to start
         shutil.rmtree(profile, ignore_errors=True)
     return BrowserShot(title, Path(png), log)

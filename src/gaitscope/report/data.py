@@ -107,12 +107,10 @@ class ReportData:
 
 
 def _json(path: Path, required: tuple[str, ...] = ()) -> dict[str, Any]:
-    try:
+    from gaitscope.io._common import reading
+
+    with reading(path, "JSON"):
         doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInput(f"cannot read ({exc})", source=path) from None
-    except ValueError as exc:
-        raise InvalidInput(f"not valid JSON ({exc})", source=path) from None
     if not isinstance(doc, dict):
         raise InvalidInput(f"expected a JSON object, got {type(doc).__name__}", source=path)
     for key in required:
@@ -121,32 +119,69 @@ def _json(path: Path, required: tuple[str, ...] = ()) -> dict[str, Any]:
     return doc
 
 
-def _check_numbers(doc: dict, key: str, path: Path) -> None:
+def _check_numbers(doc: dict, key: str, path: Path, prefix: str = "") -> None:
+    """``doc[key]``, when there, must be ``{name: number or null}``."""
     value = doc.get(key)
     if value is None:
         return
+    where = f"{prefix}{key}"
     if not isinstance(value, dict):
         raise InvalidInput(f"expected an object of numbers, got {type(value).__name__}",
-                           source=path, field=key)
+                           source=path, field=where)
     for k, v in value.items():
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
-            raise InvalidInput(f"expected a number, got {v!r}", source=path, field=f"{key}.{k}")
+        if v is not None and not _is_number(v):
+            raise InvalidInput(f"expected a number, got {v!r}", source=path, field=f"{where}.{k}")
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_list(doc: dict, key: str, path: Path, length: int | None = None) -> None:
+    """``doc[key]``, when there, must be a list of numbers (or null), or of such lists of
+    ``length`` (e.g. 3 for ``[x, y, z]`` rows)."""
+    value = doc.get(key)
+    if value is None:
+        return
+    what = "numbers" if length is None else f"[{length} numbers] rows"
+    if not isinstance(value, list):
+        raise InvalidInput(f"expected a list of {what}, got {type(value).__name__}",
+                           source=path, field=key)
+    for i, v in enumerate(value):
+        items = [v] if length is None else v
+        ok = length is None or (isinstance(v, list) and len(v) == length)
+        if not ok or not all(x is None or _is_number(x) for x in items):
+            raise InvalidInput(f"expected {what}, got {v!r}", source=path, field=f"{key}[{i}]")
 
 
 def _analysis(path: Path) -> dict[str, Any]:
     doc = _json(path, ("parameters",))
-    for key in ("parameters", "gps_deg"):
+    for key in ("parameters", "gps_deg", "event_check"):
         _check_numbers(doc, key, path)
     gvs = doc.get("gvs_deg") or {}
     if not isinstance(gvs, dict):
         raise InvalidInput("expected side → {variable: degrees}", source=path, field="gvs_deg")
     for side in gvs:
-        _check_numbers(gvs, side, path)
+        _check_numbers(gvs, side, path, prefix="gvs_deg.")
+    bones = doc.get("bone_lengths_m") or {}
+    if not isinstance(bones, dict):
+        raise InvalidInput("expected segment → [mean, sd] metres", source=path,
+                           field="bone_lengths_m")
+    for name, v in bones.items():
+        items = v if isinstance(v, list) else [v]
+        if len(items) > 2 or not all(x is None or _is_number(x) for x in items):
+            raise InvalidInput(f"expected [mean, sd] metres, got {v!r}", source=path,
+                               field=f"bone_lengths_m.{name}")
     return doc
 
 
 def _cycles(path: Path) -> tuple[np.ndarray, tuple[str, ...]]:
-    """``cycles_<side>.csv`` → ``(cycles, points, angles)`` and the angle names."""
+    """``cycles_<side>.csv`` (:func:`gaitscope.pipelines.analyze.write_analysis`) →
+    ``(cycles, points, angles)`` degrees and the angle names.
+
+    The rows must be the full grid: cycle ``0 … n−1``, each with percent ``0 … m−1``
+    in order (101 points: every 1 % of the cycle).
+    """
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
@@ -160,29 +195,55 @@ def _cycles(path: Path) -> tuple[np.ndarray, tuple[str, ...]]:
         a = np.array([[float(v) for v in r] for r in rows[1:]], dtype=float).reshape(
             -1, len(names) + 2)
     except ValueError as exc:
-        raise InvalidInput(f"expected numbers in every row ({exc})", source=path,
-                           field="rows") from None
+        raise InvalidInput(f"expected {len(names) + 2} numbers in every row ({exc})",
+                           source=path, field="rows") from None
     if not len(a):
         return np.zeros((0, 101, len(names))), names
-    n_cyc, n_pts = int(a[:, 0].max()) + 1, int(a[:, 1].max()) + 1
-    if n_cyc * n_pts != len(a):
-        raise InvalidInput(f"{len(a)} rows are not {n_cyc} cycles × {n_pts} points",
+    index = a[:, :2]
+    if not np.isfinite(index).all() or (index < 0).any() or (index != np.round(index)).any():
+        raise InvalidInput("expected whole numbers ≥ 0 in 'cycle' and 'percent'",
                            source=path, field="cycle")
+    n_cyc, n_pts = int(index[:, 0].max()) + 1, int(index[:, 1].max()) + 1
+    grid_cycle = np.repeat(np.arange(n_cyc), n_pts)
+    grid_pct = np.tile(np.arange(n_pts), n_cyc)
+    if n_cyc * n_pts != len(a) or (index[:, 0] != grid_cycle).any():
+        raise InvalidInput(f"{len(a)} rows are not {n_cyc} cycles × {n_pts} points in order",
+                           source=path, field="cycle")
+    if (index[:, 1] != grid_pct).any():
+        raise InvalidInput(f"expected percent 0 … {n_pts - 1} in order within each cycle",
+                           source=path, field="percent")
     return a[:, 2:].reshape(n_cyc, n_pts, len(names)), names
 
 
+_EVENT_COLUMNS = ("time_s", "side", "kind")
+
+
 def _events(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``events.csv`` → ``(time_s (n,), side (n,), kind (n,))``."""
     try:
         with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
-        t = np.array([float(r["time_s"]) for r in rows], dtype=float)
-        side = np.array([r["side"] for r in rows], dtype=object)
-        kind = np.array([r["kind"] for r in rows], dtype=object)
+            reader = csv.DictReader(fh)
+            header = reader.fieldnames or []
+            rows = list(reader)
     except (OSError, UnicodeDecodeError) as exc:
         raise InvalidInput(f"cannot read ({exc})", source=path) from None
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InvalidInput(f"expected columns time_s, side, kind ({exc})", source=path,
+    missing = [c for c in _EVENT_COLUMNS if c not in header]
+    if missing:
+        raise InvalidInput(f"expected columns {', '.join(_EVENT_COLUMNS)}; missing "
+                           f"{', '.join(missing)}", source=path, field=missing[0])
+    for i, r in enumerate(rows):
+        if any(r[c] is None for c in _EVENT_COLUMNS):
+            raise InvalidInput(f"row {i + 2} has fewer than {len(_EVENT_COLUMNS)} values",
+                               source=path, field="rows")
+    try:
+        t = np.array([float(r["time_s"]) for r in rows], dtype=float)
+    except ValueError as exc:
+        raise InvalidInput(f"expected a number in every row ({exc})", source=path,
                            field="time_s") from None
+    if not np.isfinite(t).all():
+        raise InvalidInput("expected finite times", source=path, field="time_s")
+    side = np.array([r["side"] for r in rows], dtype=object)
+    kind = np.array([r["kind"] for r in rows], dtype=object)
     return t, side, kind
 
 
@@ -202,8 +263,17 @@ def is_result_dir(path: Path) -> bool:
 
 
 def find_trials(path: str | os.PathLike[str]) -> list[Path]:
-    """The trial result folders of ``path``: itself, or (a session) its sub-folders
-    holding results, searched two levels deep, in name order.
+    """The trial result folders of ``path``, in name order.
+
+    Parameters
+    ----------
+    path
+        One trial's result folder (returned alone), or a session: its sub-folders
+        holding results, else their sub-folders (two levels deep).
+
+    Returns
+    -------
+    list of Path
 
     Raises
     ------
@@ -260,11 +330,10 @@ def load_result(path: str | os.PathLike[str], *, name: str | None = None,
     if "reconstruction.json" in found:
         data.reconstruction = _json(root / "reconstruction.json")
         _check_numbers(data.reconstruction, "coverage_pct", root / "reconstruction.json")
+        _check_list(data.reconstruction, "offsets_ms", root / "reconstruction.json")
     if "rgbd.json" in found:
         data.rgbd = _json(root / "rgbd.json", ("camera_path_m",))
-        if not isinstance(data.rgbd["camera_path_m"], list):
-            raise InvalidInput("expected a list of [x, y, z]", source=root / "rgbd.json",
-                               field="camera_path_m")
+        _check_list(data.rgbd, "camera_path_m", root / "rgbd.json", length=3)
     if "quality.json" in found:
         data.quality = _json(root / "quality.json")
         for key in ("depth_valid_pct", "coverage_pct", "gaps_filled"):
@@ -274,6 +343,10 @@ def load_result(path: str | os.PathLike[str], *, name: str | None = None,
         for key in ("bone_lengths_mm_paper", "bone_lengths_mm_least_squares",
                     "bone_lengths_sd_mm_least_squares"):
             _check_numbers(data.bones, key, root / "bones.json")
+        _check_list(data.bones, "gammas", root / "bones.json")
+        if not isinstance(data.bones.get("steps") or [], list):
+            raise InvalidInput("expected a list of steps", source=root / "bones.json",
+                               field="steps")
     if read_motion:
         for fname in MARKER_FILES:
             if fname in found:

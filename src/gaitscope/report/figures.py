@@ -82,6 +82,18 @@ def kinematics_figure(data: ReportData, band: Any) -> Figure | None:
     :class:`~gaitscope.gait.normative.NormativeBand`); vertical lines mark each side's
     mean toe off.  Rows with no measured variable are left out; when only sagittal
     angles were measured the panels form one row.
+
+    Parameters
+    ----------
+    data
+        The trial; its ``cycles`` are ``(cycles, points, angles)`` degrees per side.
+    band
+        The normal band, evaluated at 101 points (0–100 %).
+
+    Returns
+    -------
+    Figure or None
+        None when no variable of :data:`PANELS` was measured.
     """
     curves = {v: {s: _side_curves(data, s, v) for s in "LR"}
               for row in PANELS for v, _ in row}
@@ -141,7 +153,18 @@ def kinematics_figure(data: ReportData, band: Any) -> Figure | None:
 
 def map_figure(data: ReportData) -> Figure | None:
     """Movement Analysis Profile: each Gait Variable Score (left, right) and the GPS,
-    degrees (Baker et al. 2009), from ``parameters.json``."""
+    degrees (Baker et al. 2009), from ``parameters.json``.
+
+    Parameters
+    ----------
+    data
+        The trial (its ``analysis``: ``gvs_deg`` and ``gps_deg``).
+
+    Returns
+    -------
+    Figure or None
+        None when the analysis has no GVS and no GPS.
+    """
     from gaitscope.gait.normative import GPS_VARIABLES
 
     a = data.analysis or {}
@@ -176,22 +199,34 @@ def _links(names: tuple[str, ...]) -> list[tuple[int, int, str]]:
 def _strip_frames(data: ReportData, n: int) -> np.ndarray:
     """``n`` frame indices over the first whole right (else left) cycle, else the trial."""
     m = data.motion
-    t = m.t0_s + np.arange(m.n_frames) / m.rate_hz
+    t = m.times_s
     lo, hi = 0, m.n_frames - 1
     if data.events is not None:
         et, es, ek = data.events
         for side in "RL":
             hs = np.sort(et[(es == side) & (ek == "heel_strike")])
             if len(hs) >= 2:
-                lo, hi = np.searchsorted(t, hs[:2])
-                hi = min(int(hi), m.n_frames - 1)
+                lo, hi = (min(int(i), m.n_frames - 1) for i in np.searchsorted(t, hs[:2]))
                 break
     return np.unique(np.linspace(lo, hi, n).round().astype(int))
 
 
 def stick_strip_figure(data: ReportData, n: int = 6) -> Figure | None:
     """A strip of ``n`` 3D stick figures over one gait cycle (joint centres joined by
-    segments; the points alone when the trial has no joint centres)."""
+    segments; the points alone when the trial has no joint centres).
+
+    Parameters
+    ----------
+    data
+        The trial; ``motion.positions`` is ``(frames, points, 3)`` metres, z up.
+    n
+        Figures in the strip (fewer when the cycle has fewer frames).
+
+    Returns
+    -------
+    Figure or None
+        None without a motion of two frames or more.
+    """
     m = data.motion
     if m is None or m.n_frames < 2 or not np.isfinite(m.positions).any():
         return None
@@ -202,7 +237,7 @@ def stick_strip_figure(data: ReportData, n: int = 6) -> Figure | None:
     span = np.nanmax(pos[..., 2]) if np.isfinite(pos[..., 2]).any() else 1.0
     fig = Figure(figsize=(2.2 * len(frames), 2.6))
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.92, wspace=0.0)
-    t = m.t0_s + frames / m.rate_hz
+    t = m.times_s[frames]
     for k, f in enumerate(frames):
         ax = fig.add_subplot(1, len(frames), k + 1, projection="3d")
         p = pos[f]
@@ -242,7 +277,18 @@ def subject_path_m(data: ReportData) -> np.ndarray | None:
 
 def paths_figure(data: ReportData) -> Figure | None:
     """Top view of the canonical frame (seed 001, eq. 1; floor z = 0): the camera's and
-    the subject's paths, metres."""
+    the subject's paths, metres.
+
+    Parameters
+    ----------
+    data
+        The trial (``rgbd["camera_path_m"]``: ``(frames, 3)``; the motion).
+
+    Returns
+    -------
+    Figure or None
+        None without ``rgbd.json`` or without a finite path.
+    """
     if data.rgbd is None:
         return None
     cam = np.array([[np.nan if v is None else float(v) for v in row]
@@ -256,9 +302,10 @@ def paths_figure(data: ReportData) -> Figure | None:
         if xy is None or not np.isfinite(xy).any():
             continue
         ax.plot(xy[:, 0], xy[:, 1], color=col, lw=1.8, label=label)
-        ok = np.flatnonzero(np.isfinite(xy).all(axis=1))
-        ax.plot(*xy[ok[0], :2], "o", color=col, ms=6)
-        ax.plot(*xy[ok[-1], :2], "s", color=col, ms=6)
+        ok = np.flatnonzero(np.isfinite(xy[:, :2]).all(axis=1))
+        if len(ok):
+            ax.plot(*xy[ok[0], :2], "o", color=col, ms=6)
+            ax.plot(*xy[ok[-1], :2], "s", color=col, ms=6)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)", fontsize=8)
     ax.set_ylabel("y (m)", fontsize=8)
@@ -271,7 +318,18 @@ def paths_figure(data: ReportData) -> Figure | None:
 def skeleton_figure(lengths_mm: dict[str, float | None]) -> Figure | None:
     """A front view of a standing skeleton drawn to scale from seed 000's bone lengths
     (``shoulder_width``, ``upper_arm``, ``forearm``, ``hip_width``, ``thigh``,
-    ``shank``, ``trunk``, millimetres); bones not measured are left out."""
+    ``shank``, ``trunk``, millimetres); bones not measured are left out.
+
+    Parameters
+    ----------
+    lengths_mm
+        Bone → length in millimetres (None or NaN: not measured).
+
+    Returns
+    -------
+    Figure or None
+        None when no bone was measured.
+    """
     L = {k: float(v) for k, v in (lengths_mm or {}).items()
          if isinstance(v, int | float) and np.isfinite(v)}
     if not L:
@@ -316,7 +374,21 @@ def skeleton_figure(lengths_mm: dict[str, float | None]) -> Figure | None:
 
 
 def classification_figure(classes: list[str], scores: list[float], what: str) -> Figure:
-    """Horizontal bars of each class's score (``what``: "probability" or "vote share")."""
+    """Horizontal bars of each class's score.
+
+    Parameters
+    ----------
+    classes
+        Class names.
+    scores
+        One score per class, 0–1.
+    what
+        What the scores are ("probability", "one-against-one vote share" …).
+
+    Returns
+    -------
+    Figure
+    """
     fig = Figure(figsize=(5.0, 0.4 * len(classes) + 1.0), layout="constrained")
     ax = fig.subplots()
     y = np.arange(len(classes))

@@ -39,7 +39,24 @@ def _version() -> str:
 
 def trial_figures(data: ReportData, band: Any = None,
                   classification: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The trial's matplotlib figures by section name (None where nothing to draw)."""
+    """The trial's matplotlib figures by section name.
+
+    Parameters
+    ----------
+    data
+        The trial (:func:`~gaitscope.report.data.load_result`).
+    band
+        The normal band (:class:`~gaitscope.gait.normative.NormativeBand`; default
+        :func:`~gaitscope.gait.normative.default_normative` at :data:`NORMAL_SPEED_ND`).
+    classification
+        :func:`~gaitscope.report.sections.classify_trial`'s result, or None.
+
+    Returns
+    -------
+    dict
+        ``kinematics``, ``map``, ``stick``, ``paths``, ``skeleton``, ``classification``
+        → :class:`matplotlib.figure.Figure`, or None where there is nothing to draw.
+    """
     from gaitscope.gait.normative import default_normative
 
     band = band if band is not None else default_normative(NORMAL_SPEED_ND, n_points=101)
@@ -66,7 +83,24 @@ def _subject(data: ReportData) -> dict[str, str | None]:
 
 def trial_context(data: ReportData, key: str, *, model: str | os.PathLike[str] | None = None,
                   band: Any = None) -> dict[str, Any]:
-    """Everything the template shows for one trial (figures as ``data:`` URIs)."""
+    """Everything the template shows for one trial (figures as ``data:`` URIs).
+
+    Parameters
+    ----------
+    data
+        The trial.
+    key
+        Its id in the page (``"t1"``, ``"t2"`` …).
+    model
+        A classification model file (:func:`~gaitscope.report.sections.classify_trial`).
+    band
+        The normal band (as :func:`trial_figures`).
+
+    Returns
+    -------
+    dict
+        The template's variables of one trial.
+    """
     classification = sec.classify_trial(data, model) if model is not None else None
     figs = trial_figures(data, band, classification)
     uris = {k: None if f is None else fg.to_data_uri(f) for k, f in figs.items()}
@@ -121,6 +155,17 @@ def _dirs(result_dir: ResultDirs) -> list[Path]:
     return [t for d in dirs for t in find_trials(d)]
 
 
+def _output(out: str | os.PathLike[str]) -> Path:
+    """``out`` as a Path, its folder created (an unwritable place raises InvalidInput)."""
+    path = Path(out)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInput(f"cannot create the output folder ({exc.strerror or exc})",
+                           source=path.parent, field="out") from None
+    return path
+
+
 def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None = None,
                  title: str | None = None) -> str:
     """The report's HTML text.
@@ -147,10 +192,12 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
     trials = [trial_context(load_result(d), f"t{k + 1}", model=model, band=band)
               for k, d in enumerate(dirs)]
     if title is None:
-        one = isinstance(result_dir, str | os.PathLike) and len(dirs) == 1
-        name = trials[0]["name"] if one or len(dirs) == 1 else \
-            (Path(result_dir).resolve().name if isinstance(result_dir, str | os.PathLike)
-             else f"{len(dirs)} trials")
+        if len(dirs) == 1:
+            name = trials[0]["name"]
+        elif isinstance(result_dir, str | os.PathLike):
+            name = Path(result_dir).resolve().name          # a session folder
+        else:
+            name = f"{len(dirs)} trials"
         title = f"Gait report — {name}"
     return _environment().get_template("report.html").render(
         title=title, trials=trials, version=_version(),
@@ -160,25 +207,57 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
 
 def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
                  model: str | os.PathLike[str] | None = None, title: str | None = None) -> Path:
-    """Write the HTML report of ``result_dir`` to ``out`` (atomically: nothing is left
-    at ``out`` when building fails); returns ``out``.
+    """Write the HTML report of ``result_dir`` to ``out``, atomically.
 
-    Parameters are those of :func:`build_report`; ``out``'s folder is created.
+    Parameters
+    ----------
+    result_dir, model, title
+        As for :func:`build_report`.
+    out
+        The HTML file to write; its folder is created.  Nothing is left at ``out``
+        when building fails (an older file there is kept).
+
+    Returns
+    -------
+    Path
+        ``out``.
+
+    Raises
+    ------
+    InvalidInput
+        As :func:`build_report`.
     """
-    html = build_report(result_dir, model=model, title=title)
     from gaitscope.io._common import atomic_path
 
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        tmp.write_text(html, encoding="utf-8")
+    html = build_report(result_dir, model=model, title=title)
+    path = _output(out)
+    try:
+        with atomic_path(path) as tmp:
+            tmp.write_text(html, encoding="utf-8")
+    except OSError as exc:
+        raise InvalidInput(f"cannot write ({exc.strerror or exc})", source=path) from None
     return path
 
 
 def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
               model: str | os.PathLike[str] | None = None) -> Path:
-    """The report's figures as a PDF (matplotlib ``PdfPages``), one page per figure
-    after a page of each trial's spatiotemporal table; atomic like :func:`write_report`.
+    """Write the report's figures to a PDF (matplotlib ``PdfPages``), atomically.
+
+    Per trial: a page with its spatiotemporal table, then one page per figure of
+    :func:`trial_figures`.
+
+    Parameters
+    ----------
+    result_dir, model
+        As for :func:`build_report`.
+    out
+        The PDF file to write; its folder is created.  Nothing is left at ``out`` when
+        building fails.
+
+    Returns
+    -------
+    Path
+        ``out``.
     """
     from matplotlib.backends.backend_pdf import PdfPages
     from matplotlib.figure import Figure
@@ -187,8 +266,7 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     from gaitscope.io._common import atomic_path
 
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path = _output(out)
     with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
         for d in _dirs(result_dir):
             data = load_result(d)

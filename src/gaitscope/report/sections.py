@@ -18,6 +18,7 @@ times are the cadence range converted.  A lab should use its own normal data.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -162,8 +163,8 @@ def quality_facts(data: ReportData) -> list[tuple[str, str | None]]:
     r = data.reconstruction
     if r is not None:
         rows += [("cameras", ", ".join(map(str, r.get("cameras") or [])) or None),
-                 ("camera offsets (ms)", ", ".join(f"{v:.1f}" for v in r.get("offsets_ms")
-                                                   or []) or None),
+                 ("camera offsets (ms)", ", ".join(fmt(v, 1) or "–" for v in
+                                                   r.get("offsets_ms") or []) or None),
                  ("reprojection error median (px)", fmt(r.get("reprojection_px_median"), 2)),
                  ("reprojection error 95th percentile (px)", fmt(r.get("reprojection_px_p95"),
                                                                  2)),
@@ -203,7 +204,9 @@ def warnings_of(data: ReportData, points: list[dict[str, Any]],
     out: list[str] = []
     for doc in (data.rgbd, data.quality, data.bones):
         for key in ("notes", "warnings"):
-            out += [str(w) for w in (doc or {}).get(key) or [] if str(w) not in out]
+            notes = (doc or {}).get(key) or []
+            notes = notes if isinstance(notes, list) else [notes]
+            out += [str(w) for w in notes if str(w) not in out]
     low = [p["name"] for p in points
            if p["coverage"] is not None and float(p["coverage"]) < min_coverage_pct]
     if low:
@@ -241,8 +244,13 @@ def segment_rows(analysis: dict[str, Any] | None) -> list[dict[str, Any]]:
     return out
 
 
-def _scores(model, X: np.ndarray, classes: list[str]) -> tuple[list[float] | None, str]:
-    """Per-class scores of the first sample and what they are."""
+def _scores(model: Any, X: np.ndarray, classes: list[str]) -> tuple[list[float] | None, str]:
+    """Per-class scores of the first sample and what they are.
+
+    A decision function of ``k (k − 1) / 2`` values is read as one-against-one (the
+    shipped SVMs use ``decision_function_shape="ovo"``); for ``k = 3`` an estimator
+    with one-vs-rest scores would look the same, so give those ``predict_proba``.
+    """
     if hasattr(model, "predict_proba"):
         try:
             return [float(v) for v in np.asarray(model.predict_proba(X))[0]], "probability"
@@ -261,7 +269,8 @@ def _scores(model, X: np.ndarray, classes: list[str]) -> tuple[list[float] | Non
     return None, ""
 
 
-def classify_trial(data: ReportData, model_file) -> dict[str, Any]:
+def classify_trial(data: ReportData, model_file: str | os.PathLike[str]
+                   ) -> dict[str, Any]:
     """Classify the trial's gait pattern with a model file from ``gaitscope classify
     train`` (:func:`gaitscope.classify.persist.load_model`).
 
