@@ -445,25 +445,23 @@ def walkway(
     rate_hz: Annotated[float, typer.Option(help="Camera frame rate.")] = 30.0,
     side: Annotated[str, typer.Option(help="R: camera on the walker's right; L: left.")]
     = "R",
+    smooth: Annotated[bool, typer.Option(
+        "--smooth/--raw", help="Low-pass the feet distance (3 Hz) and the foot tracks "
+                               "(4 Hz) for detector keypoints; --raw as the paper.")] = False,
+    fit: Annotated[bool, typer.Option(
+        "--fit/--no-fit", help="Also the least-squares bone lengths over the pass.")] = True,
     out: Annotated[Path, typer.Option(help="Folder for bones.json.")] = Path("walkway"),
 ) -> None:
     """Bone lengths from one camera fused with a pressure walkway (seed 000)."""
-    import json
-
     from gaitscope import io
     from gaitscope.errors import InvalidInput
-    from gaitscope.pipelines.walkway import run_walkway, write_walkway
+    from gaitscope.pipelines.walkway import read_corners, run_walkway, write_walkway
 
     if (keypoints is None) == (video is None):
         raise InvalidInput("give either --keypoints or --video", source="walkway",
                            field="keypoints")
     cam = _intrinsics(camera)
-    try:
-        doc = json.loads(corners.read_text())
-        px = np.array([doc[k] for k in "abcd"], dtype=float)
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InvalidInput(f"expected corners a, b, c, d as [u, v] ({exc})", source=corners,
-                           field="corners") from None
+    px = read_corners(corners)
     mat = io.read(pressure)
     with console.status("fusing the walkway and the camera…"):
         if keypoints is not None:
@@ -475,17 +473,27 @@ def walkway(
             from gaitscope.io.video import iter_frames
 
             kp = detect_frames(MediaPipePose(), iter_frames(video), rate_hz=rate_hz)
-        result = run_walkway(mat, kp, cam, px, side=side)
+        result = run_walkway(mat, kp, cam, px, side=side, fit_pass=fit,
+                             distance_cutoff_hz=3.0 if smooth else None,
+                             stance_cutoff_hz=4.0 if smooth else None)
         files = write_walkway(result, out)
     console.print(f"T1 = {result.t1_s:.3f} s (walkway time of the first camera frame); "
                   f"eq. (2) deviation {100 * result.eq2_deviation:.2f} %; "
                   f"{len(result.steps)} steps, {len(result.frames)} equal-load frames")
-    table = Table(title="bone lengths (seed 000's method, median over frames)",
-                  title_justify="left")
+    table = Table(title="bone lengths, mm", title_justify="left")
     table.add_column("bone")
-    table.add_column("mm", justify="right")
-    for bone, v in result.paper_lengths_m.items():
-        table.add_row(bone.replace("_", " "), "—" if not np.isfinite(v) else f"{1e3 * v:.1f}")
+    table.add_column("seed 000 (median over frames)", justify="right")
+    table.add_column("least squares ± SD", justify="right")
+
+    def mm(v) -> str:
+        return "—" if v is None or not np.isfinite(v) else f"{1e3 * v:.1f}"
+
+    fit_l, fit_sd = result.fit_lengths_m or {}, result.fit_sd_m or {}
+    for bone in dict.fromkeys([*result.paper_lengths_m, *fit_l]):
+        ls = mm(fit_l.get(bone))
+        if ls != "—":
+            ls += f" ± {mm(fit_sd.get(bone))}"
+        table.add_row(bone.replace("_", " "), mm(result.paper_lengths_m.get(bone)), ls)
     console.print(table)
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")

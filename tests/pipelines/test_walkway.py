@@ -62,6 +62,22 @@ def test_bone_lengths_and_t1(lab):
                                                                         ["L", "R"])
 
 
+def test_least_squares_with_hidden_joints(lab):
+    """The pass fit on detector-style keypoints: occluded and out-of-image joints are
+    missing in ~30 % of the frames, yet every length is found (measured: thigh −0.9,
+    shank +2.9, foot −1.5, forearm −0.8, upper arm −2.2 mm)."""
+    sc, kp = lab
+    assert np.isnan(kp.xy).any()
+    r = run_walkway(sc.sensors["pressure"], kp, sc.sensors["camera"], sc.sensors["corners"])
+    m = sc.trial.motion
+    for bone, (a, b) in (("thigh", ("hip_r", "knee_r")), ("shank", ("knee_r", "ankle_r")),
+                         ("foot", ("ankle_r", "toe_r")), ("forearm", ("elbow_r", "wrist_r")),
+                         ("upper_arm", ("shoulder_r", "elbow_r"))):
+        true = np.linalg.norm(m[a] - m[b], axis=1).mean()
+        assert r.fit_lengths_m[bone] == pytest.approx(true, abs=0.004), bone
+        assert 0 < r.fit_sd_m[bone] < 0.01
+
+
 def test_walkway_command(lab, tmp_path, capsys):
     sc, kp = lab
     write_scene(sc, tmp_path)
@@ -73,7 +89,10 @@ def test_walkway_command(lab, tmp_path, capsys):
                           "--out", str(tmp_path / "out")], capsys)
     assert code in (0, None), err
     doc = json.loads((tmp_path / "out" / "bones.json").read_text())
-    assert 300 < doc["bone_lengths_mm_paper"]["shank"] < 500
+    true = np.linalg.norm(sc.trial.motion["knee_r"] - sc.trial.motion["ankle_r"], axis=1).mean()
+    assert doc["bone_lengths_mm_paper"]["shank"] == pytest.approx(1e3 * true, abs=12)
+    assert doc["bone_lengths_mm_least_squares"]["shank"] == pytest.approx(1e3 * true, abs=4)
+    assert "least squares" in out
     (tmp_path / "bad.json").write_text('{"a": [1, 2]}')
     code, _, err = run(["walkway", "--pressure", str(tmp_path / "pressure.asf"),
                         "--camera", str(tmp_path / "camera.toml"),

@@ -60,25 +60,66 @@ def test_walkway_rays_recover_the_camera_without_adjustment():
 
 
 # measured (walkway_lab(seed=0), every 6th frame of 100 Hz = 59 frames, exact keypoints,
-# camera misaligned by N(0, 2°) — eq. (2) broken): errors mm shank +1.8, thigh −1.8,
-# foot −0.3, forearm −2.4, upper arm −4.7, trunk −3.7, shoulder width +0.1, hip width
-# +16.2 (the swing-plane prior pulls the hips out to the feet's planes)
-TOL_MM = {"shank": 3.0, "thigh": 3.0, "foot": 2.0, "forearm": 4.0, "upper_arm": 6.0,
-          "trunk": 5.0, "shoulder_width": 4.0, "hip_width": 20.0}
+# camera misaligned by N(0, 2°) — eq. (2) broken): errors mm shank +2.0, thigh −1.4,
+# foot −0.2, forearm −0.9, upper arm −2.3, trunk −0.5, shoulder width +2.9, hip width
+# +11.2 (the swing-plane prior pulls the hips out towards the feet's planes)
+TOL_MM = {"shank": 3.0, "thigh": 3.0, "foot": 2.0, "forearm": 2.0, "upper_arm": 3.5,
+          "trunk": 2.0, "shoulder_width": 4.0, "hip_width": 15.0}
+# with 20 % of the joints hidden at random: measured shank +1.6, thigh −2.2, foot −0.6,
+# forearm −1.0, upper arm −3.5, trunk −1.9, shoulder width −2.7, hip width +12.8
+TOL_HIDDEN_MM = {**TOL_MM, "upper_arm": 5.0, "trunk": 3.0}
 
 
-def test_twin_pass_bone_lengths():
-    rays, centre, m, wk, _, _, motion = _twin_pass()
-    fit = bf.PassBoneFit().fit(rays, centre, m)
+def _true_lengths(wk, motion):
     ix = {n: k for k, n in enumerate(sk.JOINTS_2D)}
     true = {b: np.linalg.norm(wk[:, ix[a]] - wk[:, ix[c]], axis=-1).mean()
             for b, (a, c) in sk.BONES.items() if b != "trunk"}
     true["trunk"] = np.linalg.norm(wk[:, 0:2].mean(1) - wk[:, 6:8].mean(1), axis=-1).mean()
     true["foot"] = np.linalg.norm(motion["ankle_r"] - motion["toe_r"], axis=-1).mean()
+    return true
+
+
+def test_twin_pass_bone_lengths():
+    rays, centre, m, wk, _, _, motion = _twin_pass()
+    fit = bf.PassBoneFit().fit(rays, centre, m)
+    true = _true_lengths(wk, motion)
     for k, name in enumerate(bf.LENGTH_NAMES):
         assert abs(fit.lengths_m_[k] - true[name]) * 1e3 < TOL_MM[name], name
     assert np.isfinite(fit.lengths_sd_m_).all() and (fit.lengths_sd_m_ > 0).all()
     assert (fit.lengths_sd_m_ < 0.01).all()
+
+
+def test_twin_pass_with_hidden_joints():
+    rays, centre, m, wk, _, _, motion = _twin_pass()
+    hidden = np.random.default_rng(1).random(rays.shape[:2]) < 0.2
+    rays[hidden] = np.nan
+    fit = bf.PassBoneFit().fit(rays, centre, m)
+    true = _true_lengths(wk, motion)
+    for k, name in enumerate(bf.LENGTH_NAMES):
+        assert abs(fit.lengths_m_[k] - true[name]) * 1e3 < TOL_HIDDEN_MM[name], name
+    # hidden joints are NaN; so is a seen joint no kept residual touches (all its
+    # partners hidden in that frame)
+    assert np.isnan(fit.joints_[hidden]).all()
+    assert np.isfinite(fit.joints_[~hidden]).all(-1).mean() > 0.9       # measured 0.93
+    # no wrist or elbow ever seen: the arm lengths are unknown, the rest still fit
+    rays[:, 2:6] = np.nan
+    fit = bf.PassBoneFit().fit(rays, centre, m)
+    got = dict(zip(bf.LENGTH_NAMES, fit.lengths_m_, strict=True))
+    assert np.isnan(got["upper_arm"]) and np.isnan(got["forearm"])
+    assert np.isnan(fit.lengths_sd_m_[[1, 2]]).all()
+    assert abs(got["shank"] - true["shank"]) < 0.004 and abs(got["thigh"] - true["thigh"]) < 0.004
+
+
+def test_one_foot_anchored_starts_on_the_right_side():
+    """M for one foot only: the other side must start a walking base away (not on the
+    same plane, which leads to the mirrored minimum)."""
+    rays, centre, m, wk, _, _, motion = _twin_pass()
+    m[:, 0] = np.nan                                   # no M of the right (near) foot
+    fit = bf.PassBoneFit().fit(rays, centre, m)
+    true = _true_lengths(wk, motion)
+    for name in ("thigh", "shank", "forearm", "upper_arm"):
+        k = bf.LENGTH_NAMES.index(name)
+        assert abs(fit.lengths_m_[k] - true[name]) < 0.006, name
 
 
 def test_invalid_inputs_raise():

@@ -226,25 +226,19 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
     if job.pipeline == "walkway":
         from gaitscope import io
         from gaitscope.io.openpose import read_openpose
-        from gaitscope.pipelines.walkway import run_walkway, write_walkway
+        from gaitscope.pipelines.walkway import read_corners, run_walkway, write_walkway
 
         cam = _camera(inp["camera"])[0]
-        try:
-            doc = json.loads(Path(inp["frame_corners"]).read_text(encoding="utf-8"))
-            px = np.array([doc[k] for k in "abcd"], dtype=float)
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise InvalidInput(f"expected corners a, b, c, d as [u, v] ({exc})",
-                               source=inp["frame_corners"], field="corners") from None
-        if px.shape != (4, 2) or not np.isfinite(px).all():   # bad input: never retried
-            raise InvalidInput(f"expected corners a, b, c, d as finite [u, v], got shape "
-                               f"{px.shape}", source=inp["frame_corners"], field="corners")
+        px = read_corners(inp["frame_corners"])
         kp = read_openpose(inp["keypoints"], rate_hz=o["rate_hz"])
         result = run_walkway(io.read(inp["pressure"]), kp, cam, px, side=o["side"])
         write_walkway(result, out_dir)
         row = {"model": "walkway", "t1_s": _finite(result.t1_s),
                "eq2_deviation": _finite(result.eq2_deviation),
                **{f"bone_{k}_mm": None if _finite(v) is None else 1e3 * float(v)
-                  for k, v in result.paper_lengths_m.items()}}
+                  for k, v in result.paper_lengths_m.items()},
+               **{f"bone_{k}_ls_mm": None if _finite(v) is None else 1e3 * float(v)
+                  for k, v in (result.fit_lengths_m or {}).items()}}
         flags = ["eq2_off"] if result.eq2_deviation > 0.05 else []
         if result.notes:
             flags.append("notes")

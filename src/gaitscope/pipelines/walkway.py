@@ -26,7 +26,7 @@ import numpy as np
 from gaitscope.data import Camera, Keypoints2D, Pressure
 from gaitscope.errors import InvalidInput
 
-__all__ = ["WalkwayResult", "run_walkway", "write_walkway"]
+__all__ = ["WalkwayResult", "read_corners", "run_walkway", "write_walkway"]
 
 _SOURCE = "pipelines.walkway"
 
@@ -69,6 +69,21 @@ class WalkwayResult:
     notes: list[str] = field(default_factory=list)
 
 
+def read_corners(path: str | os.PathLike[str]) -> np.ndarray:
+    """The frame corners a', b', c', d' in the image from a JSON file
+    ``{"a": [u, v], "b": …, "c": …, "d": …}`` (pixels), as ``(4, 2)``."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+        px = np.array([doc[k] for k in "abcd"], dtype=float)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InvalidInput(f"expected corners a, b, c, d as [u, v] ({exc})", source=path,
+                           field="corners") from None
+    if px.shape != (4, 2) or not np.isfinite(px).all():
+        raise InvalidInput(f"expected corners a, b, c, d as finite [u, v], got shape "
+                           f"{px.shape}", source=path, field="corners")
+    return px
+
+
 def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
     missing = [n for n in names if n not in keypoints.names]
     if missing:
@@ -93,10 +108,27 @@ def _sensing_columns(pressure: Pressure, corners_px: np.ndarray, length_m: float
     return float(u.min()), float(u.max())
 
 
+def _forefoot_anchors(fa, t_s: np.ndarray, side: str, size: np.ndarray,
+                      fraction: float = 0.2) -> np.ndarray:
+    """M of each step at the camera frames (walkway times ``t_s``) in which its forefoot
+    carries at least ``fraction`` of its largest load — the toe is planted, so the
+    ankle–M distance is the foot's.  ``(frames, 2, 3)`` (R, L), NaN elsewhere; the
+    sub-sensel peak (``m_refined_m``), turned into the near/far frame for ``side``."""
+    m = np.full((len(t_s), 2, 3), np.nan)
+    for s in fa.steps_:
+        fore = s.region_force_n[:, 2]
+        if s.on_edge or not fore.max() > 0:
+            continue
+        load = np.interp(t_s, fa.times_s_, fore, left=0.0, right=0.0)
+        xy = s.m_refined_m if side == "R" else size - s.m_refined_m
+        m[load >= fraction * fore.max(), "RL".index(s.side)] = [*xy, 0.0]
+    return m
+
+
 def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
                 corners_px: np.ndarray, *, frame_size_m: tuple[float, float] = (2.035, 0.455),
                 sensing_offset_m: tuple[float, float] | None = None, focal_m: float = 0.027,
-                side: str = "R", fit_pass: bool = False, pass_step: int = 2,
+                side: str = "R", fit_pass: bool = True, pass_step: int = 2,
                 refine_clock: bool = True, distance_cutoff_hz: float | None = None,
                 stance_cutoff_hz: float | None = None) -> WalkwayResult:
     """Bone lengths of the subject who crossed the walkway.
@@ -126,11 +158,9 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         stance refinement) first; ``None`` = raw, as the paper.  For detector
         keypoints 3 and 4 Hz (``bench/walkway_twin.py``, noisy-keypoint study).
     fit_pass, pass_step
-        Also run the least-squares fit on every ``pass_step``-th camera frame.  Off by
-        default: on the twin it meets ±2 mm for the legs when every joint is seen in
-        every frame (``bench/walkway_twin.py``), but it needs all 12 joints in a frame,
-        and a detector hides occluded ones — frames with every joint are then too few
-        (and hold too few M points) for a determined fit.
+        Also run the least-squares fit (beyond the paper) on every ``pass_step``-th
+        camera frame showing at least 4 of the 12 joints; joints a detector hides drop
+        out, and M anchors the scale in every frame whose forefoot is planted.
     """
     from gaitscope.tactile import (
         JOINTS_2D,
@@ -206,21 +236,20 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
     fit_l = fit_sd = None
     if fit_pass:
         idx = np.arange(0, keypoints.n_frames, max(1, int(pass_step)))
-        idx = idx[np.isfinite(uv[idx]).all(axis=(1, 2))]
-        if len(idx) < 5:
-            notes.append("fewer than 5 frames show every joint: no least-squares fit")
+        idx = idx[np.isfinite(uv[idx]).all(axis=-1).sum(axis=1) >= 4]
+        m = _forefoot_anchors(fa, tf.camera_to_walkway_s(idx), side, size)
+        if len(idx) < 5 or np.isfinite(m).all(-1).sum() < 2:
+            notes.append("fewer than 5 frames show the joints, or fewer than 2 show a "
+                         "planted forefoot: no least-squares fit")
         else:
-            t = tf.camera_to_walkway_s(idx)
-            m = np.full((len(idx), 2, 3), np.nan)
-            for s in fa.steps_:                    # M at the frame nearest each peak
-                xy = s.m_m if side == "R" else size - s.m_m
-                k = int(np.argmin(np.abs(t - s.peak_s)))
-                if abs(t[k] - s.peak_s) <= pass_step / rate:
-                    m[k, "RL".index(s.side)] = [*xy, 0.0]
             rays, centre = walkway_rays(camera, corners_px, uv[idx], length_m=L, width_m=W)
-            fit = PassBoneFit().fit(rays, centre, m)
-            fit_l = dict(zip(LENGTH_NAMES, map(float, fit.lengths_m_), strict=True))
-            fit_sd = dict(zip(LENGTH_NAMES, map(float, fit.lengths_sd_m_), strict=True))
+            try:
+                fit = PassBoneFit().fit(rays, centre, m)
+            except InvalidInput as e:
+                notes.append(f"no least-squares fit: {e}")
+            else:
+                fit_l = dict(zip(LENGTH_NAMES, map(float, fit.lengths_m_), strict=True))
+                fit_sd = dict(zip(LENGTH_NAMES, map(float, fit.lengths_sd_m_), strict=True))
     steps = [{"side": s.side, "start_s": float(s.start_s), "end_s": float(s.end_s),
               "m_m": [float(v) for v in s.m_m]} for s in fa.steps_]
     return WalkwayResult(float(tf.offset_s_), dev, tuple(float(v) for v in g), frames, paper,

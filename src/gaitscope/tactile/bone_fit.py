@@ -18,26 +18,37 @@ Residuals, per frame (weights ``1/σ``)
       (``sigma_plane_m``, 8 residuals);
     * Planes 6 and 7 level: equal heights of the two hips and of the two shoulders
       (``sigma_level_m``);
+    * the trunk upright across the walk: mid-shoulder and mid-hip share y
+      (``sigma_level_m``).  Without it the upper body has no metric anchor (the trunk
+      length is free, so S, E, W of both sides can scale about the optical centre at
+      almost no cost) and the fit wanders along that valley;
     * where the walkway gives M (the pressure peak of a planted forefoot, eq. 6 in
       spirit), ``|A − M|`` minus the foot length (``sigma_bone_m``): the only metric
-      anchor, fixing the scale.
-The Jacobian is sparse (each frame's residuals touch its 12 depths and the lengths)
-and analytic: ``scipy.optimize.least_squares(jac=<sparse>, tr_solver="lsmr")`` for long
-passes (dense exact steps for short ones).  Uncertainty: the covariance
-``s² (JᵀJ)⁻¹`` of the lengths (``s²`` the residual variance per degree of freedom),
-solved on the sparse normal matrix.
+      anchor, fixing the scale; and the ankle in M's across-walk plane
+      (``sigma_plane_m``; seed 000's Planes 3–4 hold M), which pins the planted
+      ankle's depth — without it, with joints hidden, the fit can slide every joint
+      towards the camera, where all rays meet and every bone shrinks to zero.
+Solver.  Each frame's residuals touch only its own 12 depths and the 8 shared lengths:
+the normal matrix is block-arrow shaped, as in bundle adjustment.  Levenberg–Marquardt
+steps eliminate the depths frame by frame (batched 12 × 12 solves) and solve the 8 × 8
+Schur complement for the lengths, so a step costs O(frames) and a 60-frame pass fits
+in tens of milliseconds.  (``scipy.optimize.least_squares`` cannot exploit the block
+structure: with a sparse Jacobian its LSMR steps converged in seconds to minutes, dense
+exact steps cost O(frames³).)  Uncertainty: the covariance ``s² S⁻¹`` of the lengths,
+``S`` the Schur complement at the solution (the lengths' block of ``(JᵀJ)⁻¹``) and
+``s²`` the residual variance per degree of freedom.
 
-Assumptions: hip and shoulder keypoints are visible (a 2D detector gives them; seed
-000 deems them hidden); the planes and level priors are soft because real (and
-twin) gait violates them by centimetres.
+Joints a detector does not see in a frame (NaN rays) drop out with every residual
+that touches them, so a pass with occlusions and joints leaving the image still fits.
+
+Assumptions: hip and shoulder keypoints are visible in most frames (a 2D detector
+gives them; seed 000 deems them hidden); the planes and level priors are soft because
+real (and twin) gait violates them by centimetres.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
-from scipy.optimize import least_squares
-from scipy.sparse.linalg import spsolve
 
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
@@ -63,28 +74,34 @@ class PassBoneFit:
     ----------
     sigma_bone_m, sigma_plane_m, sigma_level_m
         Residual scales of the bone, swing-plane and level terms, metres.
-    max_dense_params
-        Up to this many unknowns (12 per frame + 8) the trust-region steps are solved
-        densely and exactly; above it, sparsely by LSMR (slower to converge).
+    max_iterations
+        Levenberg–Marquardt steps per continuation stage.
+    start_base_m
+        Where only one foot has M points, the start puts the other side's joints this
+        far across the walk from it (a typical walking base), nearer the camera for
+        the near side.
 
     Attributes
     ----------
     lengths_m_
-        ``(8,)`` in :data:`LENGTH_NAMES` order.
+        ``(8,)`` in :data:`LENGTH_NAMES` order; NaN for a length no frame observes.
     lengths_sd_m_
         ``(8,)`` standard deviations from the covariance.
     joints_
-        ``(frames, 12, 3)`` fitted joints, walkway coordinates.
-    result_
-        The ``scipy.optimize.OptimizeResult``.
+        ``(frames, 12, 3)`` fitted joints, walkway coordinates (NaN where unseen, or
+        seen with every partner joint of its residuals hidden).
+    cost_, n_iterations_
+        Final cost ``½ Σ e²`` and the steps the last stage took.
     """
 
     def __init__(self, sigma_bone_m: float = 0.002, sigma_plane_m: float = 0.03,
-                 sigma_level_m: float = 0.01, max_dense_params: int = 400) -> None:
+                 sigma_level_m: float = 0.01, max_iterations: int = 200,
+                 start_base_m: float = 0.12) -> None:
+        self.start_base_m = start_base_m
         self.sigma_bone_m = sigma_bone_m
         self.sigma_plane_m = sigma_plane_m
         self.sigma_level_m = sigma_level_m
-        self.max_dense_params = max_dense_params
+        self.max_iterations = max_iterations
 
     def fit(self, rays: np.ndarray, centre_m: np.ndarray, m_points: np.ndarray
             ) -> PassBoneFit:
@@ -94,7 +111,9 @@ class PassBoneFit:
         ----------
         rays
             Camera rays of the 12 joints in walkway coordinates, ``(frames, 12, 3)``,
-            scaled so that ``d`` is the camera-z depth (``R_wcᵀ K⁻¹ (u, v, 1)``).
+            scaled so that ``d`` is the camera-z depth (``R_wcᵀ K⁻¹ (u, v, 1)``);
+            NaN where a joint is not seen (hidden or outside the image): its residuals
+            are left out, and so is the joint.
         centre_m
             Optical centre in walkway coordinates, ``(3,)``.
         m_points
@@ -109,114 +128,220 @@ class PassBoneFit:
         r = np.asarray(rays, float)
         c = np.asarray(centre_m, float)
         m = np.asarray(m_points, float)
-        if r.ndim != 3 or r.shape[1:] != (12, 3) or not np.isfinite(r).all():
-            raise InvalidInput(f"expected finite rays (frames, 12, 3), got {r.shape}",
+        if r.ndim != 3 or r.shape[1:] != (12, 3):
+            raise InvalidInput(f"expected rays (frames, 12, 3), got {r.shape}",
                                source=_SRC, field="rays")
         n = r.shape[0]
         if c.shape != (3,) or m.shape != (n, 2, 3):
             raise InvalidInput(f"expected centre (3,) and M ({n}, 2, 3), got {c.shape} and "
                                f"{m.shape}", source=_SRC, field="m_points")
-        has_m = np.isfinite(m).all(-1)
+        seen = np.isfinite(r).all(-1)                                 # (n, 12)
+        r = np.where(seen[..., None], r, [0.0, 0.0, 1.0])             # any finite ray
+        has_m = np.isfinite(m).all(-1) & seen[:, 10:12]
         if has_m.sum() < 2:
-            raise InvalidInput("need M points in ≥ 2 frame-sides to fix the scale",
-                               source=_SRC, field="m_points")
-        w_b, w_plane, w_l = (1 / float(s) for s in (self.sigma_bone_m, self.sigma_plane_m,
-                                                self.sigma_level_m))
-        fm, sm = np.nonzero(has_m)
-        w_p = [w_plane]
-        ankle = 10 + sm
-
-        def joints(x: np.ndarray) -> np.ndarray:
-            return c + x[:12 * n].reshape(n, 12, 1) * r
-
-        def residuals(x: np.ndarray) -> np.ndarray:
-            p, L = joints(x), x[12 * n:]
-            out = [w_b * (np.linalg.norm(p[:, a] - p[:, b], axis=-1) - L[k])
-                   for a, b, k in _BONES]
-            out += [w_p[0] * (p[:, a, 1] - p[:, b, 1]) for a, b in _PLANES]
-            out += [w_l * (p[:, a, 2] - p[:, b, 2]) for a, b in _LEVEL]
-            out.append(w_b * (np.linalg.norm(p[:, 0] + p[:, 1] - p[:, 6] - p[:, 7], axis=-1) / 2
-                              - L[7]))
-            res = np.stack(out, 1).ravel()
-            foot = w_b * (np.linalg.norm(p[fm, ankle] - m[fm, sm], axis=-1) - L[6])
-            return np.concatenate([res, foot])
-
-        per = len(_BONES) + len(_PLANES) + len(_LEVEL) + 1
-        nf = len(fm)
-        fr = np.arange(n)
-        rows, cols = [], []
-        for k, (a, b, _li) in enumerate(_BONES):
-            rows += [fr * per + k] * 3
-            cols += [fr * 12 + a, fr * 12 + b, np.full(n, 12 * n + _li)]
-        for k, (a, b) in enumerate((*_PLANES, *_LEVEL), start=len(_BONES)):
-            rows += [fr * per + k] * 2
-            cols += [fr * 12 + a, fr * 12 + b]
-        rows += [fr * per + per - 1] * 5
-        cols += [fr * 12 + j for j in (0, 1, 6, 7)] + [np.full(n, 12 * n + 7)]
-        rows += [n * per + np.arange(nf)] * 2
-        cols += [fm * 12 + ankle, np.full(nf, 12 * n + 6)]
-        rows, cols = np.concatenate(rows), np.concatenate(cols)
-        n_par = 12 * n + _NL
-        shape = (n * per + nf, n_par)
-
-        def jacobian(x: np.ndarray) -> sparse.csr_matrix:
-            p = joints(x)
-            data = []
-            for a, b, _li in _BONES:
-                u = p[:, a] - p[:, b]
-                u /= np.linalg.norm(u, axis=-1, keepdims=True)
-                data += [w_b * np.sum(u * r[:, a], -1), -w_b * np.sum(u * r[:, b], -1),
-                         np.full(n, -w_b)]
-            for (a, b), ax, w in ((ab, 1, w_p[0]) for ab in _PLANES):
-                data += [w * r[:, a, ax], -w * r[:, b, ax]]
-            for a, b in _LEVEL:
-                data += [w_l * r[:, a, 2], -w_l * r[:, b, 2]]
-            q = p[:, 0] + p[:, 1] - p[:, 6] - p[:, 7]
-            q /= np.linalg.norm(q, axis=-1, keepdims=True)
-            data += [sg * w_b / 2 * np.sum(q * r[:, j], -1)
-                     for j, sg in ((0, 1), (1, 1), (6, -1), (7, -1))] + [np.full(n, -w_b)]
-            u = p[fm, ankle] - m[fm, sm]
-            u /= np.linalg.norm(u, axis=-1, keepdims=True)
-            data += [w_b * np.sum(u * r[fm, ankle], -1), np.full(nf, -w_b)]
-            return sparse.csr_matrix((np.concatenate(data), (rows, cols)), shape=shape)
-
-        # start (seed 000's planes): each side's joints on the across-walk plane y of
-        # that side's mean M
-        y_side = np.array([np.nanmean(m[:, 0, 1]), np.nanmean(m[:, 1, 1])])
-        d0 = (y_side[np.arange(12) % 2] - c[1]) / r[..., 1]
-        if not (np.isfinite(d0).all() and (d0 > 0).all()):
+            raise InvalidInput("need M points (with their ankle seen) in ≥ 2 frame-sides "
+                               "to fix the scale", source=_SRC, field="m_points")
+        w = np.array([1 / float(v) for v in (self.sigma_bone_m, self.sigma_plane_m,
+                                             self.sigma_level_m)])
+        # seed 000's planes as the start: each side's joints on the across-walk plane y
+        # of that side's mean M
+        y_side = np.array([np.mean(m[has_m[:, s], s, 1]) if has_m[:, s].any() else np.nan
+                           for s in (0, 1)])
+        if not np.isfinite(y_side).all():        # one foot without M: a typical walking
+            k = int(np.isfinite(y_side[1]))       # base away, the near side (0) nearer
+            sign = np.sign(y_side[k] - c[1]) * (1 if k == 0 else -1)
+            y_side[1 - k] = y_side[k] + sign * self.start_base_m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d0 = (y_side[np.arange(12) % 2] - c[1]) / r[..., 1]
+        if not (np.isfinite(d0[seen]).all() and (d0[seen] > 0).all()):
             raise InvalidInput("the camera must look across the walk (rays meet the feet's "
                                "across-walk planes in front of it)", source=_SRC, field="rays")
-        x0 = np.concatenate([d0.ravel(), np.zeros(_NL)])
-        p0 = joints(x0)
-        for a, b, k in _BONES:
-            x0[12 * n + k] = np.median(np.linalg.norm(p0[:, a] - p0[:, b], axis=-1))
-        x0[12 * n + 6] = np.median(np.linalg.norm(p0[fm, ankle] - m[fm, sm], axis=-1))
-        x0[12 * n + 7] = np.median(np.linalg.norm(p0[:, 0] + p0[:, 1] - p0[:, 6] - p0[:, 7],
-                                                  axis=-1)) / 2
+        d = np.where(seen, d0, 1.0)
+        problem = _Problem(r, c, m, seen, has_m)
+        L = problem.start_lengths(d)
         # continuation: first the swing planes as stiff as the bones (keeps every limb on
         # its side, away from the mirrored near/far minima), then at sigma_plane_m
-        # small passes: dense exact trust-region steps (converge in tens of evaluations);
-        # long ones: the sparse Jacobian with LSMR
-        dense = n_par <= self.max_dense_params
-        jac = (lambda x: jacobian(x).toarray()) if dense else jacobian
-        for w_p[0] in (max(w_plane, w_b), w_plane):
-            res = least_squares(residuals, x0, jac=jac, method="trf",
-                                tr_solver="exact" if dense else "lsmr", x_scale="jac",
-                                xtol=1e-12, ftol=1e-12, gtol=1e-12)
-            x0 = res.x
-        J = jacobian(res.x)
-        dof = max(J.shape[0] - n_par, 1)
-        s2 = 2 * res.cost / dof
-        JtJ = (J.T @ J).tocsc()
-        e = np.zeros((n_par, _NL))
-        e[12 * n:, :] = np.eye(_NL)
-        cov = spsolve(JtJ, e)[12 * n:]
-        self.result_ = res
-        self.lengths_m_ = res.x[12 * n:].copy()
-        self.lengths_sd_m_ = np.sqrt(np.clip(np.diag(np.atleast_2d(cov)) * s2, 0, None))
-        self.joints_ = joints(res.x)
+        for w_plane in (max(w[1], w[0]), w[1]):
+            d, L, cost, n_iter = _levenberg_marquardt(problem, d, L, w[0], w_plane, w[2],
+                                                      self.max_iterations)
+        e, Jd, JL = problem.linearise(d, L, w[0], w[1], w[2])
+        S = _schur(Jd, JL, e, 0.0, problem.used_depth, problem.used_length)[0]
+        dof = max(int(problem.row_ok.sum()) - int(problem.used_depth.sum())
+                  - int(problem.used_length.sum()), 1)
+        s2 = 2 * cost / dof
+        cov = np.linalg.inv(S)
+        known = problem.used_length
+        self.lengths_m_ = np.where(known, L, np.nan)
+        self.lengths_sd_m_ = np.where(known, np.sqrt(np.clip(np.diag(cov) * s2, 0, None)),
+                                      np.nan)
+        self.joints_ = np.where(problem.used_depth[..., None], c + d[..., None] * r, np.nan)
+        self.cost_ = float(cost)
+        self.n_iterations_ = int(n_iter)
         return self
+
+
+# per-frame residual rows: bones, swing planes, level, trunk, trunk upright, foot R/L,
+# ankle plane R/L
+_R = len(_BONES) + len(_PLANES) + len(_LEVEL) + 2 + 4
+
+
+class _Problem:
+    """The pass's residuals and their Jacobian blocks, all frames at once.
+
+    Every residual belongs to one frame: its depths ``(frames, 12)`` and the eight
+    shared lengths.  ``linearise`` gives the weighted residuals ``(frames, R)`` and the
+    Jacobian blocks ``∂e/∂d (frames, R, 12)`` and ``∂e/∂L (frames, R, 8)``, rows that
+    touch an unseen joint (or a missing M) zeroed.
+    """
+
+    def __init__(self, r, c, m, seen, has_m) -> None:
+        self.r, self.c, self.m, self.has_m = r, c, m, has_m
+        pairs = [*((a, b) for a, b, _ in _BONES), *_PLANES, *_LEVEL]
+        self.row_ok = np.concatenate(
+            [np.stack([seen[:, a] & seen[:, b] for a, b in pairs], 1),
+             np.repeat(seen[:, [0, 1, 6, 7]].all(1)[:, None], 2, axis=1), has_m, has_m],
+            axis=1)                                                          # (n, R)
+        touch = np.zeros((_R, 12), bool)                                     # rows → joints
+        for k, (a, b) in enumerate(pairs):
+            touch[k, [a, b]] = True
+        touch[np.ix_([len(pairs), len(pairs) + 1], [0, 1, 6, 7])] = True
+        touch[len(pairs) + 2 + np.arange(4), [10, 11, 10, 11]] = True
+        touch_l = np.zeros((_R, _NL), bool)
+        for k, (_, _, li) in enumerate(_BONES):
+            touch_l[k, li] = True
+        touch_l[len(pairs), 7] = True
+        touch_l[len(pairs) + 2: len(pairs) + 4, 6] = True
+        # a depth (length) is an unknown only where some kept residual touches it
+        self.used_depth = (self.row_ok[:, :, None] & touch[None]).any(1) & seen
+        self.used_length = (self.row_ok[:, :, None] & touch_l[None]).any((0, 1))
+
+    def joints(self, d: np.ndarray) -> np.ndarray:
+        return self.c + d[..., None] * self.r
+
+    def start_lengths(self, d: np.ndarray) -> np.ndarray:
+        p, L = self.joints(d), np.zeros(_NL)
+        for k, (a, b, li) in enumerate(_BONES):
+            ok = self.row_ok[:, k]
+            if ok.any():
+                L[li] = max(L[li], np.median(np.linalg.norm(p[ok, a] - p[ok, b], axis=-1)))
+        fm, sm = np.nonzero(self.has_m)
+        L[6] = np.median(np.linalg.norm(p[fm, 10 + sm] - self.m[fm, sm], axis=-1))
+        ok = self.row_ok[:, _R - 6]
+        if ok.any():
+            L[7] = np.median(np.linalg.norm(p[ok, 0] + p[ok, 1] - p[ok, 6] - p[ok, 7],
+                                            axis=-1)) / 2
+        return L
+
+    def linearise(self, d, L, w_b, w_p, w_l, jacobian: bool = True):
+        r, p, m = self.r, self.joints(d), self.m
+        n = len(d)
+        e = np.zeros((n, _R))
+        Jd = np.zeros((n, _R, 12)) if jacobian else None
+        JL = np.zeros((n, _R, _NL)) if jacobian else None
+        k = 0
+        for a, b, li in _BONES:
+            u = p[:, a] - p[:, b]
+            norm = np.linalg.norm(u, axis=-1)
+            e[:, k] = w_b * (norm - L[li])
+            if jacobian:
+                u = u / np.fmax(norm, 1e-12)[:, None]
+                Jd[:, k, a] = w_b * np.sum(u * r[:, a], -1)
+                Jd[:, k, b] = -w_b * np.sum(u * r[:, b], -1)
+                JL[:, k, li] = -w_b
+            k += 1
+        for (a, b), axis, wk in [*((ab, 1, w_p) for ab in _PLANES),
+                                 *((ab, 2, w_l) for ab in _LEVEL)]:
+            e[:, k] = wk * (p[:, a, axis] - p[:, b, axis])
+            if jacobian:
+                Jd[:, k, a], Jd[:, k, b] = wk * r[:, a, axis], -wk * r[:, b, axis]
+            k += 1
+        q = p[:, 0] + p[:, 1] - p[:, 6] - p[:, 7]
+        q_y = q[:, 1].copy()
+        norm = np.linalg.norm(q, axis=-1)
+        e[:, k] = w_b * (norm / 2 - L[7])
+        if jacobian:
+            q = q / np.fmax(norm, 1e-12)[:, None]
+            for j, sign in ((0, 1), (1, 1), (6, -1), (7, -1)):
+                Jd[:, k, j] = sign * w_b / 2 * np.sum(q * r[:, j], -1)
+            JL[:, k, 7] = -w_b
+        k += 1
+        e[:, k] = w_l * q_y / 2                      # mid-shoulder above mid-hip
+        if jacobian:
+            for j, sign in ((0, 1), (1, 1), (6, -1), (7, -1)):
+                Jd[:, k, j] = sign * w_l / 2 * r[:, j, 1]
+        k += 1
+        mm = np.where(self.has_m[..., None], m, 0.0)
+        for s in (0, 1):                                  # |A − M| − foot, then A_y − M_y
+            u = p[:, 10 + s] - mm[:, s]
+            norm = np.linalg.norm(u, axis=-1)
+            e[:, k + s] = w_b * (norm - L[6])
+            e[:, k + 2 + s] = w_p * (p[:, 10 + s, 1] - mm[:, s, 1])
+            if jacobian:
+                u = u / np.fmax(norm, 1e-12)[:, None]
+                Jd[:, k + s, 10 + s] = w_b * np.sum(u * r[:, 10 + s], -1)
+                JL[:, k + s, 6] = -w_b
+                Jd[:, k + 2 + s, 10 + s] = w_p * r[:, 10 + s, 1]
+        e = np.where(self.row_ok, e, 0.0)
+        if jacobian:
+            Jd *= self.row_ok[..., None]
+            JL *= self.row_ok[..., None]
+        return e, Jd, JL
+
+
+def _schur(Jd, JL, e, lam, used_d, used_l):
+    """Reduced normal matrix of the lengths and the pieces of the step (damping
+    ``lam`` on the diagonal, Marquardt's scaling; unused unknowns pinned)."""
+    A = np.einsum("frj,frk->fjk", Jd, Jd)
+    B = np.einsum("frj,frl->fjl", Jd, JL)
+    C = np.einsum("frk,frl->kl", JL, JL)
+    gd = np.einsum("frj,fr->fj", Jd, e)
+    gl = np.einsum("frl,fr->l", JL, e)
+    idx = np.arange(12)
+    diag = A[:, idx, idx]
+    A[:, idx, idx] = np.where(used_d, diag * (1 + lam) + 1e-12, 1.0)
+    B[~used_d] = 0.0
+    gd = np.where(used_d, gd, 0.0)
+    cd = np.diag(C).copy()
+    C[np.arange(_NL), np.arange(_NL)] = np.where(used_l, cd * (1 + lam) + 1e-12, 1.0)
+    C[~used_l], C[:, ~used_l] = 0.0, 0.0
+    C[~used_l, ~used_l] = 1.0
+    B[:, :, ~used_l] = 0.0
+    gl = np.where(used_l, gl, 0.0)
+    AiB = np.linalg.solve(A, B)
+    Aig = np.linalg.solve(A, gd[..., None])[..., 0]
+    S = C - np.einsum("fjk,fjl->kl", B, AiB)
+    rhs = gl - np.einsum("fjl,fj->l", B, Aig)
+    return S, rhs, AiB, Aig
+
+
+def _levenberg_marquardt(problem: _Problem, d, L, w_b, w_p, w_l, max_iterations: int):
+    """Minimise the pass's cost over depths and lengths (Schur-complement LM steps)."""
+    lam = 1e-3
+    e = problem.linearise(d, L, w_b, w_p, w_l, jacobian=False)[0]
+    cost = 0.5 * float(np.sum(e ** 2))
+    for it in range(1, max_iterations + 1):
+        e, Jd, JL = problem.linearise(d, L, w_b, w_p, w_l)
+        while True:
+            S, rhs, AiB, Aig = _schur(Jd, JL, e, lam, problem.used_depth,
+                                      problem.used_length)
+            dL = -np.linalg.solve(S, rhs)
+            dd = -(Aig + np.einsum("fjl,l->fj", AiB, dL))
+            dd = np.where(problem.used_depth, dd, 0.0)
+            d_new, L_new = d + dd, L + np.where(problem.used_length, dL, 0.0)
+            e_new = problem.linearise(d_new, L_new, w_b, w_p, w_l, jacobian=False)[0]
+            new = 0.5 * float(np.sum(e_new ** 2))
+            if np.isfinite(new) and new <= cost:
+                break
+            lam *= 4.0
+            if lam > 1e12:
+                return d, L, cost, it
+        converged = cost - new <= 1e-12 * cost or (
+            np.max(np.abs(dd), initial=0.0) < 1e-10 and np.max(np.abs(dL)) < 1e-10)
+        d, L, cost = d_new, L_new, new
+        lam = max(lam / 3.0, 1e-12)
+        if converged:
+            break
+    return d, L, cost, it
 
 
 def walkway_rays(camera: Camera, corners_px: np.ndarray, uv_px: np.ndarray, *,
