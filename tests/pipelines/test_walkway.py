@@ -100,3 +100,20 @@ def test_walkway_command(lab, tmp_path, capsys):
                         "--keypoints", str(tmp_path / "keypoints"),
                         "--out", str(tmp_path / "out2")], capsys)
     assert code == 2 and "bad.json" in err and not (tmp_path / "out2").exists()
+
+
+def test_simulated_scene_feeds_the_command(tmp_path, capsys):
+    """``simulate --scene walkway`` writes the camera's keypoints too: the command runs
+    on its folder as is, and T1 comes out within 5 ms of the scene's camera start."""
+    sc = walkway_lab(seed=3)
+    write_scene(sc, tmp_path)
+    code, out, err = run(["walkway", "--pressure", str(tmp_path / "pressure.asf"),
+                          "--camera", str(tmp_path / "camera.toml"),
+                          "--corners", str(tmp_path / "frame_corners.json"),
+                          "--keypoints", str(tmp_path / "keypoints"),
+                          "--out", str(tmp_path / "out")], capsys)
+    assert code in (0, None), err
+    doc = json.loads((tmp_path / "out" / "bones.json").read_text())
+    start = float(np.load(tmp_path / "pressure_truth.npz")["camera_start_s"])
+    assert start == sc.sensors["camera_start_s"]
+    assert abs(doc["t1_s"] - start) < 0.005

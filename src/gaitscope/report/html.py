@@ -64,8 +64,10 @@ def trial_figures(data: ReportData, band: Any = None,
            "stick": fg.stick_strip_figure(data), "paths": fg.paths_figure(data),
            "skeleton": None, "classification": None}
     if data.bones is not None:
-        lengths = data.bones.get("bone_lengths_mm_paper") or \
-            data.bones.get("bone_lengths_mm_least_squares") or {}
+        # the least-squares lengths where fitted (±2–3 mm on the twin), else the paper's
+        paper = data.bones.get("bone_lengths_mm_paper") or {}
+        fit = data.bones.get("bone_lengths_mm_least_squares") or {}
+        lengths = {**paper, **{k: v for k, v in fit.items() if v is not None}}
         out["skeleton"] = fg.skeleton_figure(lengths)
     c = classification
     if c is not None and c.get("scores"):

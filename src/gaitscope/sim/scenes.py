@@ -176,8 +176,23 @@ def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
     return Scene("rgbd", trial, sensors)
 
 
-def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0) -> Scene:
+def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0,
+                camera_fps: float = 30.0, camera_start_s: float = 0.137,
+                keypoint_noise: float = 0.0) -> Scene:
     """Seed 000's plantar-pressure walkway and the monocular camera facing it.
+
+    Parameters
+    ----------
+    seed, pattern
+        Subject and gait pattern.
+    rate_hz
+        The walkway's frame rate (seed 000: 50 Hz).
+    camera_fps, camera_start_s
+        The camera's frame rate and the walkway time of its first frame (the offset
+        temporal fusion must find; its own clock starts at 0).
+    keypoint_noise
+        The BODY_25 detector's noise as a fraction of body height (0: the exact
+        projections, still hidden where the body occludes them or outside the image).
 
     Returns
     -------
@@ -185,7 +200,8 @@ def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0
         ``sensors``: ``walkway`` (geometry, 2035 × 455 mm frame, 208 × 44 sensors of
         8.4 mm), ``pressure`` (Pressure at 50 Hz), ``pressure_truth`` (forces, centres of
         pressure, steps with their M points), ``camera`` placed so the frame's image
-        satisfies seed 000 eq. (2), and ``corners`` (a', b', c', d' pixels, ``(4, 2)``).
+        satisfies seed 000 eq. (2), ``corners`` (a', b', c', d' pixels, ``(4, 2)``),
+        ``keypoints`` (the camera's 2D joints on its own clock) and ``camera_start_s``.
     """
     from gaitscope.sim import walkway as ww
 
@@ -196,9 +212,22 @@ def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0
                                          body_mass_kg=trial.subject.mass_kg, rng=rng)
     camera = ww.walkway_camera(walkway)
     corners = ww.frame_corner_pixels(camera, walkway)
+    from gaitscope.data import Motion
+    from gaitscope.sim.cameras import smooth_at
+    from gaitscope.sim.detector import detect_keypoints
+
+    m = trial.motion
+    t = camera_start_s + np.arange(int((m.times_s[-1] - camera_start_s) * camera_fps)
+                                   ) / camera_fps
+    seen = Motion(smooth_at(m, t), m.names, camera_fps)          # t0 = 0: its own clock
+    clean = {} if keypoint_noise else {"dropout_fraction": 0.0, "swap_fraction": 0.0}
+    keypoints, _ = detect_keypoints(seen, camera, model="body25",
+                                    rng=np.random.default_rng([seed, 3]),
+                                    noise_frac=keypoint_noise, **clean)
     return Scene("walkway", trial, {"walkway": walkway, "pressure": pressure,
                                     "pressure_truth": truth, "camera": camera,
-                                    "corners": corners})
+                                    "corners": corners, "keypoints": keypoints,
+                                    "camera_start_s": float(camera_start_s)})
 
 
 SCENES = {"stereo": stereo_lab, "rgbd": rgbd_robot, "walkway": walkway_lab}
@@ -348,9 +377,13 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
         with atomic_path(out / "frame_corners.json") as tmp:
             tmp.write_text(text)
         files.append(out / "frame_corners.json")
+    if "pressure" in s and "keypoints" in s:
+        io.write(out / "keypoints", s["keypoints"])
+        files.append(out / "keypoints")
     if "pressure_truth" in s:
         truth = s["pressure_truth"]
         _npz(out / "pressure_truth.npz", times_s=truth.times_s, force_n=truth.force_n,
+             camera_start_s=s.get("camera_start_s", np.nan),
              cop_m=truth.cop_m, equal_load_s=truth.equal_load_s,
              m_points_m=np.array([st.m_m for st in truth.steps]),
              heel_points_m=np.array([st.heel_m for st in truth.steps]),
