@@ -27,7 +27,16 @@ and, at 2.33 m, with one turned by N(0, 2°) about its centre (eq. (2) broken; a
 the turned frame leaves the image), against seed 000's per-frame method on the same
 misaligned camera (γ from eqs. 4–5 regardless).
 
-Run: ``.venv/bin/python bench/walkway_twin.py``
+Part 5 — the whole pipeline (``run_walkway``) on the twin's camera keypoints (BODY_25
+projections, hidden where the body occludes them or outside the image), seeds 0–5, the
+two distances and both sides, 30 and 60 fps: T1 error of the paper's moments alone and
+after the stance refinement; bone-length errors of the paper's method and of the
+least-squares pass fit (every 2nd frame, M in every planted-forefoot frame); fit time.
+
+Part 6 — noisy keypoints: the simulated detector at 0.5 % and 1.5 % of body height
+(σ), with the keypoints low-passed at 4 Hz and ``--smooth`` settings, seeds 0–5.
+
+Run: ``.venv/bin/python bench/walkway_twin.py`` (``--part 5`` for one part)
 """
 
 from __future__ import annotations
@@ -231,8 +240,84 @@ def part4() -> None:
                                  for b in sk.BONES))
 
 
+def _pipeline_case(seed: int, distance_m: float, side: str, fps: float, noise: float = 0.0,
+                   smooth: bool = False):
+    """(T1 error paper, refined; {bone: (paper, lsq) error mm}; fit seconds)."""
+    import dataclasses
+
+    from gaitscope.data import Motion
+    from gaitscope.filters import butterworth
+    from gaitscope.pipelines.walkway import run_walkway
+    from gaitscope.sim.cameras import smooth_at
+    from gaitscope.sim.detector import detect_keypoints
+
+    scene = walkway_lab(seed=seed)
+    walkway, motion = scene.sensors["walkway"], scene.trial.motion
+    cam = ww.walkway_camera(walkway, distance_m=distance_m, side=side)
+    start = 0.137
+    t = start + np.arange(int((motion.times_s[-1] - start) * fps)) / fps
+    clean = {} if noise else {"dropout_fraction": 0.0, "swap_fraction": 0.0}
+    kp, _ = detect_keypoints(Motion(smooth_at(motion, t), motion.names, fps), cam,
+                             model="body25", rng=np.random.default_rng([seed, 3]),
+                             noise_frac=noise, **clean)
+    if smooth:
+        kp = dataclasses.replace(kp, xy=butterworth(kp.xy[0], fps, cutoff_hz=4.0)[None])
+    args = (scene.sensors["pressure"], kp, cam, ww.frame_corner_pixels(cam, walkway))
+    cut = {"distance_cutoff_hz": 3.0, "stance_cutoff_hz": 4.0} if smooth else {}
+    paper = run_walkway(*args, side=side, refine_clock=False, fit_pass=False, **cut)
+    t0 = time.perf_counter()
+    res = run_walkway(*args, side=side, **cut)
+    dt = time.perf_counter() - t0
+    s = "r" if side == "R" else "l"     # the near side's bones (what the paper reports)
+    pairs = {"thigh": ("hip", "knee"), "shank": ("knee", "ankle"), "foot": ("ankle", "toe"),
+             "upper_arm": ("shoulder", "elbow"), "forearm": ("elbow", "wrist")}
+    err = {}
+    for bone, (a, b) in pairs.items():
+        true = np.linalg.norm(motion[f"{a}_{s}"] - motion[f"{b}_{s}"], axis=1).mean()
+        pe = res.paper_lengths_m.get(bone, np.nan)
+        le = (res.fit_lengths_m or {}).get(bone, np.nan)
+        err[bone] = ((pe - true) * 1e3, (le - true) * 1e3)
+    return (paper.t1_s - start) * 1e3, (res.t1_s - start) * 1e3, err, dt
+
+
+def _summary(rows, label):
+    t_paper = np.array([r[0] for r in rows])
+    t_ref = np.array([r[1] for r in rows])
+    bones = rows[0][2].keys()
+    txt = (f"{label:30s} T1 paper {np.median(t_paper):+5.1f} [{t_paper.min():+5.1f}, "
+           f"{t_paper.max():+5.1f}] refined {np.median(np.abs(t_ref)):4.1f} |max| "
+           f"{np.abs(t_ref).max():5.1f} ms |")
+    for b in bones:
+        pe = np.array([r[2][b][0] for r in rows])
+        le = np.array([r[2][b][1] for r in rows])
+        txt += (f" {b} {np.nanmedian(np.abs(pe)):5.1f}/{np.nanmedian(np.abs(le)):4.1f}"
+                f" (max {np.nanmax(np.abs(le)):5.1f})" if np.isfinite(pe).any() else
+                f" {b} —/{np.nanmedian(np.abs(le)):4.1f} (max {np.nanmax(np.abs(le)):5.1f})")
+    return txt + f" | fit+run {np.median([r[3] for r in rows]):.2f} s"
+
+
+def part5() -> None:
+    print("\nPart 5 — run_walkway on the twin camera's keypoints, seeds 0–5; T1 error "
+          "(ms) and |bone error| median paper/least squares (mm)")
+    for dist in (2.33, 1.85):
+        for side in ("R", "L"):
+            for fps in (30.0, 60.0):
+                rows = [_pipeline_case(seed, dist, side, fps) for seed in range(6)]
+                print(_summary(rows, f"d={dist} {side} {fps:.0f} fps"))
+
+
+def part6() -> None:
+    print("\nPart 6 — noisy detector keypoints, d=2.33 R 30 fps, seeds 0–5")
+    for noise in (0.005, 0.015):
+        for smooth in (False, True):
+            rows = [_pipeline_case(seed, 2.33, "R", 30.0, noise, smooth) for seed in range(6)]
+            print(_summary(rows, f"σ={100 * noise:.1f}% H {'smoothed' if smooth else 'raw'}"))
+
+
 if __name__ == "__main__":
-    part1()
-    part2()
-    part3()
-    part4()
+    import sys
+
+    parts = {"1": part1, "2": part2, "3": part3, "4": part4, "5": part5, "6": part6}
+    chosen = sys.argv[sys.argv.index("--part") + 1:] if "--part" in sys.argv else parts
+    for k in chosen:
+        parts[k]()

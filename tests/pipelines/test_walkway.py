@@ -117,3 +117,24 @@ def test_simulated_scene_feeds_the_command(tmp_path, capsys):
     start = float(np.load(tmp_path / "pressure_truth.npz")["camera_start_s"])
     assert start == sc.sensors["camera_start_s"]
     assert abs(doc["t1_s"] - start) < 0.005
+
+
+def test_left_camera_step_ambiguity_resolved_by_stance_sides():
+    """Camera on the walker's left (seed 3): the paper's moments alone land one step
+    (~0.55 s) off — three camera moments, two walkway ones; the stances carry their
+    side and put the clock back (measured +0.4 ms; bones within 1 mm)."""
+    from gaitscope.sim import walkway as ww
+
+    sc = walkway_lab(seed=3)
+    cam = ww.walkway_camera(sc.sensors["walkway"], side="L")
+    sc.sensors["camera"] = cam
+    kp = _camera(sc)
+    corners = ww.frame_corner_pixels(cam, sc.sensors["walkway"])
+    paper = run_walkway(sc.sensors["pressure"], kp, cam, corners, side="L",
+                        refine_clock=False, fit_pass=False)
+    assert abs(abs(paper.t1_s - START_S) - 0.55) < 0.05
+    r = run_walkway(sc.sensors["pressure"], kp, cam, corners, side="L")
+    assert abs(r.t1_s - START_S) < 0.005
+    m = sc.trial.motion
+    true = np.linalg.norm(m["knee_l"] - m["ankle_l"], axis=1).mean()
+    assert r.fit_lengths_m["shank"] == pytest.approx(true, abs=0.004)

@@ -244,7 +244,7 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         else:
             rays, centre = walkway_rays(camera, corners_px, uv[idx], length_m=L, width_m=W)
             try:
-                fit = PassBoneFit().fit(rays, centre, m)
+                fit = PassBoneFit().fit(rays, centre, m, near_side="RL".index(side))
             except InvalidInput as e:
                 notes.append(f"no least-squares fit: {e}")
             else:

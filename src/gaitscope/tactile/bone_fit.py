@@ -103,8 +103,8 @@ class PassBoneFit:
         self.sigma_level_m = sigma_level_m
         self.max_iterations = max_iterations
 
-    def fit(self, rays: np.ndarray, centre_m: np.ndarray, m_points: np.ndarray
-            ) -> PassBoneFit:
+    def fit(self, rays: np.ndarray, centre_m: np.ndarray, m_points: np.ndarray, *,
+            near_side: int = 0) -> PassBoneFit:
         """Fit the pass.
 
         Parameters
@@ -119,6 +119,9 @@ class PassBoneFit:
         m_points
             M_R, M_L in walkway coordinates, ``(frames, 2, 3)`` (z = 0 on the floor);
             NaN where that foot's M is not known in that frame.
+        near_side
+            Which side (0: the ``_r`` joints, 1: ``_l``) is nearer the camera; only used
+            to start the other side where one foot has no M.
 
         Returns
         -------
@@ -148,9 +151,9 @@ class PassBoneFit:
         y_side = np.array([np.mean(m[has_m[:, s], s, 1]) if has_m[:, s].any() else np.nan
                            for s in (0, 1)])
         if not np.isfinite(y_side).all():        # one foot without M: a typical walking
-            k = int(np.isfinite(y_side[1]))       # base away, the near side (0) nearer
-            sign = np.sign(y_side[k] - c[1]) * (1 if k == 0 else -1)
-            y_side[1 - k] = y_side[k] + sign * self.start_base_m
+            k = int(np.isfinite(y_side[1]))       # base away, the near side nearer
+            away = np.sign(y_side[k] - c[1])      # from the camera towards the feet
+            y_side[1 - k] = y_side[k] + (away if k == near_side else -away) * self.start_base_m
         with np.errstate(divide="ignore", invalid="ignore"):
             d0 = (y_side[np.arange(12) % 2] - c[1]) / r[..., 1]
         if not (np.isfinite(d0[seen]).all() and (d0[seen] > 0).all()):

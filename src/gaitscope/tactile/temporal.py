@@ -328,6 +328,8 @@ class TemporalFusion:
     stance_residual_s_
         Signed midpoint differences (walkway − camera, on the final clock) of the
         stance pairs used by the refinement, ``(p,)``; empty without ``steps``.
+    step_shift_
+        Whole steps by which the stances moved the coarse clock (0: it was right).
     """
 
     def __init__(self, *, match: str = "nearest", max_residual_s: float = 0.1,
@@ -427,6 +429,7 @@ class TemporalFusion:
         self.equal_load_s_ = t + float(self.lead_s)
         self.offset_coarse_s_ = self.offset_s_
         self.stance_residual_s_ = np.zeros(0)
+        self.step_shift_ = 0
         if steps is not None:
             if not isinstance(keypoints, Keypoints2D):
                 raise InvalidInput("steps need keypoints, not a distance array",
@@ -435,21 +438,36 @@ class TemporalFusion:
         return self
 
     def _refine(self, keypoints: Keypoints2D, steps) -> None:
-        """Median stance-midpoint offset around the coarse clock (module notes)."""
+        """Median stance-midpoint offset around the coarse clock (module notes).
+
+        The feet distance knows no sides, so the coarse clock may be a whole step off
+        where the moments are few (gait is periodic).  Stances do know their side: the
+        coarse offset and the offsets one and two steps either side of it are each
+        scored by how many walkway steps find a camera stance of the same side within
+        ``refine_window_s``; the best-supported one is refined (ties keep the coarse).
+        """
         still = stance_intervals(keypoints, speed_fraction=self.speed_fraction,
                                  cutoff_hz=self.stance_cutoff_hz)
-        diffs = []
-        for side, start, end in steps:
-            mid = 0.5 * (float(start) + float(end))
-            cand = [mid - 0.5 * (a + b) for s, a, b in still if s == side]
-            if cand:
-                d = min(cand, key=lambda x: abs(x - self.offset_s_))
-                if abs(d - self.offset_s_) <= self.refine_window_s:
-                    diffs.append(d)
-        if diffs:
-            self.offset_s_ = float(np.median(diffs))
+        step_s = (float(np.median(np.diff(self.frames_))) / self.rate_hz_
+                  if len(self.frames_) > 1 else 0.0)
+        best: tuple[int, float, list[float]] | None = None
+        for k in ((0, -1, 1, -2, 2) if step_s > 2 * self.refine_window_s else (0,)):
+            centre = self.offset_s_ + k * step_s
+            diffs = []
+            for side, start, end in steps:
+                mid = 0.5 * (float(start) + float(end))
+                cand = [mid - 0.5 * (a + b) for s, a, b in still if s == side]
+                if cand:
+                    d = min(cand, key=lambda x, c=centre: abs(x - c))
+                    if abs(d - centre) <= self.refine_window_s:
+                        diffs.append(d)
+            if diffs and (best is None or len(diffs) > len(best[2])):
+                best = (k, centre, diffs)
+        if best is not None:
+            self.step_shift_ = best[0]
+            self.offset_s_ = float(np.median(best[2]))
             self.t1_s_ = self.offset_s_ + self.frames_[0] / self.rate_hz_
-            self.stance_residual_s_ = np.asarray(diffs) - self.offset_s_
+            self.stance_residual_s_ = np.asarray(best[2]) - self.offset_s_
 
     def camera_to_walkway_s(self, frames: np.ndarray | float) -> np.ndarray:
         """Walkway time of camera frame indices ``frames`` (any shape, sub-frame ok)."""
