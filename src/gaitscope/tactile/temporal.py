@@ -183,7 +183,7 @@ def widest_feet_frames(distance_px: np.ndarray, *, rate_hz: float | None = None,
 
 def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe",
                      heel: str = "heel", speed_fraction: float = 0.05,
-                     cutoff_hz: float | None = None, min_duration_s: float = 0.1
+                     cutoff_hz: float | None = None, min_duration_s: float = 0.25
                      ) -> list[tuple[str, float, float]]:
     """The intervals in which each foot stands still in the image (module notes).
 
@@ -199,7 +199,8 @@ def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe
     cutoff_hz
         Optional zero-phase low-pass of the pixel tracks first (noisy detections).
     min_duration_s
-        Shorter still intervals are ignored.
+        Shorter still intervals are ignored (a walking stance lasts ≥ 0.4 s; noisy
+        tracks break stillness into fragments).
 
     Returns
     -------
@@ -298,10 +299,12 @@ class TemporalFusion:
         :func:`widest_feet_frames`); ``None`` / 0 = the seed's raw difference.
     t1_bounds_s
         Optional ``(lo, hi)`` search interval for T1.
-    speed_fraction, stance_cutoff_hz, refine_window_s
+    speed_fraction, stance_cutoff_hz, refine_window_s, max_stance_error_s
         The stance refinement (module notes; used when :meth:`fit` gets ``steps``):
-        stillness threshold, optional low-pass of the pixel tracks, and how far (s) a
-        camera stance midpoint may lie from its walkway step on the coarse clock.
+        stillness threshold, optional low-pass of the pixel tracks, how far (s) a
+        camera stance midpoint may lie from its walkway step on the coarse clock, and
+        how much its duration may differ from the walkway's (noisy tracks break or
+        stretch stillness; such a stance is not used).
     lead_s
         How long the widest feet precede equal loads: the camera moment N_i is matched
         with ``t_j − lead_s``.  0 is the seed's assumption (module notes, Bias).
@@ -336,7 +339,8 @@ class TemporalFusion:
                  cutoff_hz: float | None = None, min_prominence_px: float = 0.0,
                  t1_bounds_s: tuple[float, float] | None = None, lead_s: float = 0.0,
                  speed_fraction: float = 0.05, stance_cutoff_hz: float | None = None,
-                 refine_window_s: float = 0.15) -> None:
+                 refine_window_s: float = 0.15, max_stance_error_s: float = 0.06) -> None:
+        self.max_stance_error_s = max_stance_error_s
         self.match = match
         self.speed_fraction = speed_fraction
         self.stance_cutoff_hz = stance_cutoff_hz
@@ -442,9 +446,11 @@ class TemporalFusion:
 
         The feet distance knows no sides, so the coarse clock may be a whole step off
         where the moments are few (gait is periodic).  Stances do know their side: the
-        coarse offset and the offsets one and two steps either side of it are each
-        scored by how many walkway steps find a camera stance of the same side within
-        ``refine_window_s``; the best-supported one is refined (ties keep the coarse).
+        coarse offset is kept when at least half the walkway steps find a camera stance
+        of the same side (and about the same duration) within ``refine_window_s``;
+        otherwise the offsets one and two steps either side are scored the same way and
+        the best-supported one is refined if two stances or more agree (ties keep the
+        coarse).  No agreeing stance: the coarse clock stays.
         """
         still = stance_intervals(keypoints, speed_fraction=self.speed_fraction,
                                  cutoff_hz=self.stance_cutoff_hz)
@@ -455,14 +461,19 @@ class TemporalFusion:
             centre = self.offset_s_ + k * step_s
             diffs = []
             for side, start, end in steps:
-                mid = 0.5 * (float(start) + float(end))
-                cand = [mid - 0.5 * (a + b) for s, a, b in still if s == side]
+                mid, length = 0.5 * (float(start) + float(end)), float(end) - float(start)
+                cand = [mid - 0.5 * (a + b) for s, a, b in still
+                        if s == side and abs((b - a) - length) <= self.max_stance_error_s]
                 if cand:
                     d = min(cand, key=lambda x, c=centre: abs(x - c))
                     if abs(d - centre) <= self.refine_window_s:
                         diffs.append(d)
             if diffs and (best is None or len(diffs) > len(best[2])):
                 best = (k, centre, diffs)
+            if k == 0 and 2 * len(diffs) >= len(steps):
+                break                 # most steps agree with the coarse clock: keep it
+        if best is not None and best[0] != 0 and len(best[2]) < 2:
+            best = None               # a whole-step move needs two agreeing stances
         if best is not None:
             self.step_shift_ = best[0]
             self.offset_s_ = float(np.median(best[2]))
