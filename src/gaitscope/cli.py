@@ -155,23 +155,12 @@ def analyze(
 ) -> None:
     """Joint angles, gait events, cycles, spatiotemporal parameters and GPS of a trial."""
     from gaitscope import io
-    from gaitscope.data import Trial
     from gaitscope.pipelines.analyze import analyze_trial, write_analysis
-
-    def as_trial(path: Path) -> Trial:
-        obj = io.read(path)
-        if isinstance(obj, Trial):
-            return obj
-        if type(obj).__name__ == "Motion":
-            return Trial(obj)
-        from gaitscope.errors import InvalidInput
-
-        raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
 
     measurements = _measurements(measure or [])
     with console.status("analysing…"):
-        walk = as_trial(trial)
-        calib = as_trial(static) if static is not None else None
+        walk = io.read_trial(trial)
+        calib = io.read_trial(static) if static is not None else None
         result = analyze_trial(walk, calib, flat_foot=flat_foot, cutoff_hz=cutoff_hz,
                                marker_diameter_m=None if marker_diameter_mm is None
                                else marker_diameter_mm / 1000.0, measurements=measurements)
@@ -502,13 +491,8 @@ def walkway(
 
 def _intrinsics(path: Path):
     from gaitscope import io
-    from gaitscope.errors import InvalidInput
 
-    rig = io.read(path)
-    if type(rig).__name__ != "CameraRig" or len(rig) < 1:
-        raise InvalidInput(f"holds a {type(rig).__name__}, not a camera calibration",
-                           source=path, field="intrinsics")
-    return rig[0]
+    return io.read_rig(path, field="intrinsics")[0]
 
 
 @app.command("rgbd-map")

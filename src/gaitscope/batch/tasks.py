@@ -77,29 +77,6 @@ def one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
 
 
-def _as_trial(path: str):
-    from gaitscope import io
-    from gaitscope.data import Motion, Trial
-
-    obj = io.read(path)
-    if isinstance(obj, Trial):
-        return obj
-    if isinstance(obj, Motion):
-        return Trial(obj)
-    raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
-
-
-def _camera(path: str, field: str = "camera"):
-    """The :class:`~gaitscope.data.CameraRig` of a calibration file (one camera or more)."""
-    from gaitscope import io
-
-    rig = io.read(path)
-    if type(rig).__name__ != "CameraRig" or len(rig) < 1:
-        raise InvalidInput(f"holds a {type(rig).__name__}, not a camera calibration",
-                           source=path, field=field)
-    return rig
-
-
 def _finite(v: Any) -> float | None:
     try:
         v = float(v)
@@ -154,12 +131,15 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
         The pipeline's table columns (:func:`analysis_row` plus per-pipeline quality
         columns) and ``flags`` (list of str).
     """
+    from gaitscope import io
+
     o, inp = dict(job.options), dict(job.inputs)
     if job.pipeline == "analyze":
         from gaitscope.pipelines.analyze import analyze_trial, write_analysis
 
-        trial = _twin_trial(dict(job.twin)) if job.twin is not None else _as_trial(inp["trial"])
-        static = _as_trial(inp["static"]) if "static" in inp else None
+        trial = (_twin_trial(dict(job.twin)) if job.twin is not None
+                 else io.read_trial(inp["trial"]))
+        static = io.read_trial(inp["static"]) if "static" in inp else None
         result = analyze_trial(trial, static, flat_foot=o["flat_foot"],
                                marker_diameter_m=o["marker_diameter_m"],
                                cutoff_hz=o["cutoff_hz"], detect_events=o["detect_events"])
@@ -167,10 +147,9 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
         row, flags = analysis_row(result)
         return {**row, "flags": flags}
     if job.pipeline == "mocap":
-        from gaitscope import io
         from gaitscope.pipelines.mocap import run_mocap, write_mocap
 
-        rig = _camera(inp["calibration"], "calibration")
+        rig = io.read_rig(inp["calibration"])
         drop = io.read(inp["drop"]) if "drop" in inp else None
         result = run_mocap(io.read(inp["tracks"]), rig, drop=drop, cutoff_hz=o["cutoff_hz"],
                            level=o["level"], max_reprojection_px=o["max_reprojection_px"],
@@ -199,7 +178,7 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
             write_rgbd,
         )
 
-        cam = _camera(inp["camera"])[0]
+        cam = io.read_rig(inp["camera"], field="camera")[0]
         colors, depths = read_frames(inp["color"], inp["depth"], depth_scale=o["depth_scale"])
         kf_map = None
         if "map" in inp:
@@ -224,11 +203,10 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
             flags.append("camera_lost")
         return {**row, "flags": flags}
     if job.pipeline == "walkway":
-        from gaitscope import io
         from gaitscope.io.openpose import read_openpose
         from gaitscope.pipelines.walkway import read_corners, run_walkway, write_walkway
 
-        cam = _camera(inp["camera"])[0]
+        cam = io.read_rig(inp["camera"], field="camera")[0]
         px = read_corners(inp["frame_corners"])
         kp = read_openpose(inp["keypoints"], rate_hz=o["rate_hz"])
         result = run_walkway(io.read(inp["pressure"]), kp, cam, px, side=o["side"])

@@ -20,7 +20,7 @@ from typing import Any
 
 from gaitscope.errors import InvalidInput
 
-__all__ = ["Format", "FORMATS", "format_of", "read", "write"]
+__all__ = ["Format", "FORMATS", "format_of", "read", "read_rig", "read_trial", "write"]
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,31 @@ def read(path: str | os.PathLike[str], **options: Any) -> Any:
     if not Path(path).exists():
         raise InvalidInput("file does not exist", source=path)
     return _function(fmt, fmt.reader)(path, **options)
+
+
+def read_trial(path: str | os.PathLike[str]) -> Any:
+    """A :class:`~gaitscope.data.Trial` from a file of trajectories (C3D, TRC, CSV: a
+    bare :class:`~gaitscope.data.Motion` is wrapped)."""
+    from gaitscope.data import Motion, Trial
+
+    obj = read(path)
+    if isinstance(obj, Trial):
+        return obj
+    if isinstance(obj, Motion):
+        return Trial(obj)
+    raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
+
+
+def read_rig(path: str | os.PathLike[str], *, field: str = "calibration") -> Any:
+    """The :class:`~gaitscope.data.CameraRig` of a calibration file (at least one
+    camera); ``field`` names the option in the error."""
+    from gaitscope.data import CameraRig
+
+    rig = read(path)
+    if not isinstance(rig, CameraRig) or len(rig) < 1:
+        raise InvalidInput(f"holds a {type(rig).__name__}, not a camera calibration",
+                           source=path, field=field)
+    return rig
 
 
 def write(path: str | os.PathLike[str], obj: Any, **options: Any) -> None:
