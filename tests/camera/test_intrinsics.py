@@ -58,6 +58,19 @@ def assert_recovers(cal: IntrinsicCalibration, *, rel: float = 0.005, k1_abs: fl
     assert est["k1"] == pytest.approx(TRUTH["k1"], abs=k1_abs)
 
 
+def test_clone_copies_the_parameters_not_the_fit(result):
+    cal = IntrinsicCalibration("charuco", (7, 5), 0.03, marker_m=0.02, dictionary="DICT_5X5_50",
+                               max_view_error_px=2.0, min_views=4, min_corners=6,
+                               min_sharpness_ratio=0.2, fix_k3=False, video_views=9)
+    assert vars(cal.clone()) == vars(cal)
+    twin = result.clone()
+    assert not [k for k in vars(twin) if k.endswith("_")]
+    # refitted on the views the original kept, the clone finds the same camera
+    refit = twin.calibrate_corners(result.corners_px_, size=(640, 480), name="webcam")
+    assert refit.rms_px_ == pytest.approx(result.rms_px_, rel=1e-9)
+    np.testing.assert_allclose(refit.camera_.K, result.camera_.K, rtol=1e-9)
+
+
 def test_checkerboard_views_recover_the_camera(result, views):
     assert_recovers(result)                               # fx … cy within 0.5 %, k1 ± 0.02
     assert result.rms_px_ < 0.3

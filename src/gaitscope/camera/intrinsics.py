@@ -19,6 +19,7 @@ farthest-point sampling), so that a calibration does not rest on near-duplicate 
 
 from __future__ import annotations
 
+import inspect
 import os
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
@@ -106,6 +107,15 @@ class IntrinsicCalibration:
         self.video_views = video_views
 
     # -- public --------------------------------------------------------------------
+    def clone(self) -> IntrinsicCalibration:
+        """An unfitted calibration with the same parameters.
+
+        Only the ``__init__`` parameters are carried over; fitted attributes (ending
+        in ``_``) are not, so one configured object can seed a calibration per camera.
+        """
+        names = inspect.signature(type(self).__init__).parameters
+        return type(self)(**{k: getattr(self, k) for k in names if k != "self"})
+
     def calibrate(self, source: str | os.PathLike[str] | Sequence[np.ndarray] | np.ndarray, *,
                   size: tuple[int, int] | None = None, name: str = "cam0"
                   ) -> IntrinsicCalibration:

@@ -43,6 +43,7 @@ _Seed = Annotated[int, typer.Option(help="Random seed (splits and network).")]
 _Batch = Annotated[int, typer.Option(help="BiLSTM mini-batch of cycles (seed: 16).")]
 _Rate = Annotated[float, typer.Option(help="BiLSTM initial learning rate (seed: 0.001).")]
 _Device = Annotated[str, typer.Option(help="BiLSTM PyTorch device (cpu, cuda).")]
+_Data = Annotated[Path, typer.Argument(help="Folder of C3D trials, or a feature .npz.")]
 
 
 def _dataset(path: Path, *, labelled: bool = True):
@@ -70,8 +71,16 @@ def _task(ds, classes: str):
                        field="--classes")
 
 
-def _options(method: str, seed: int, **bilstm) -> dict:
-    return {**bilstm, "random_state": seed} if method.startswith("bilstm") else {}
+def _model(method: str, *, seed: int, hidden_size: int, epochs: int, drop_period: int,
+           batch_size: int, learning_rate: float, device: str):
+    """The unfitted estimator of ``method``; the BiLSTM options reach only a BiLSTM."""
+    from gaitscope.classify.methods import make_method
+
+    if not method.startswith("bilstm"):
+        return make_method(method)
+    return make_method(method, hidden_size=hidden_size, n_epochs=epochs,
+                       lr_drop_period=drop_period, batch_size=batch_size,
+                       learning_rate=learning_rate, device=device, random_state=seed)
 
 
 def _write_json(path: Path, obj) -> None:
@@ -88,7 +97,7 @@ def _write_json(path: Path, obj) -> None:
 
 @classify_app.command()
 def train(
-    data: Annotated[Path, typer.Argument(help="Folder of C3D trials, or a feature .npz.")],
+    data: _Data,
     out: Annotated[Path, typer.Option(help="Model file to write.")] = Path("model.joblib"),
     method: _Method = "svm",
     classes: _Classes = "six",
@@ -101,13 +110,13 @@ def train(
     seed: _Seed = 0,
 ) -> None:
     """Train one recogniser on every trial and save it."""
-    from gaitscope.classify.methods import make_method, method_input
+    from gaitscope.classify.methods import method_input
     from gaitscope.classify.persist import save_model
 
     ds = _task(_dataset(data), classes)
-    model = make_method(method, **_options(
-        method, seed, hidden_size=hidden_size, n_epochs=epochs, lr_drop_period=drop_period,
-        batch_size=batch_size, learning_rate=learning_rate, device=device))
+    model = _model(method, seed=seed, hidden_size=hidden_size, epochs=epochs,
+                   drop_period=drop_period, batch_size=batch_size,
+                   learning_rate=learning_rate, device=device)
     with console.status(f"training {method} on {len(ds)} trials…"):
         model.fit(method_input(ds, method), ds.y)
     save_model(model, out, meta={"method": method, "classes": [str(c) for c in model.classes_],
@@ -117,7 +126,7 @@ def train(
 
 @classify_app.command()
 def evaluate(
-    data: Annotated[Path, typer.Argument(help="Folder of C3D trials, or a feature .npz.")],
+    data: _Data,
     out: Annotated[Path, typer.Option(help="JSON of results to write.")] = Path("results.json"),
     method: _Method = "svm",
     protocol: Annotated[str, typer.Option(help="intra, loso, cross or all.")] = "all",
@@ -137,7 +146,7 @@ def evaluate(
                                                     "of this many workers (0: serial).")] = 0,
 ) -> None:
     """Accuracy (mean ± SD) and confusion matrix under seed 001's protocols."""
-    from gaitscope.classify.methods import make_method, method_input
+    from gaitscope.classify.methods import method_input
     from gaitscope.classify.protocols import PROTOCOLS, dask_client
     from gaitscope.classify.protocols import evaluate as run
 
@@ -146,9 +155,9 @@ def evaluate(
         raise InvalidInput(f"expected one of {PROTOCOLS} or all, got {protocol!r}",
                            source="classify evaluate", field="--protocol")
     ds = _task(_dataset(data), classes)
-    model = make_method(method, **_options(
-        method, seed, hidden_size=hidden_size, n_epochs=epochs, lr_drop_period=drop_period,
-        batch_size=batch_size, learning_rate=learning_rate, device=device))
+    model = _model(method, seed=seed, hidden_size=hidden_size, epochs=epochs,
+                   drop_period=drop_period, batch_size=batch_size,
+                   learning_rate=learning_rate, device=device)
     client = None
     if scheduler or local_cluster:
         client = dask_client(scheduler, n_workers=local_cluster or None)

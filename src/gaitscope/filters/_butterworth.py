@@ -98,9 +98,25 @@ def butterworth(data: Data, /, rate_hz: float | None = None, *, cutoff_hz: float
     if order < 2 or order % 2:
         raise InvalidInput(f"expected an even integer ≥ 2 (the zero-lag order), got {order}",
                            source=_OWNER, field="order")
-    design_order = order // 2
-    sos = butter(design_order, corrected_cutoff_hz(cutoff, rate, design_order), fs=rate,
-                 output="sos")
+    return rebuild(_zero_lag(values, rate, cutoff, order // 2))
+
+
+def _zero_lag(values: np.ndarray, rate_hz: float, cutoff_hz: float, design_order: int, *,
+              correct: bool = True) -> np.ndarray:
+    """Forward-backward Butterworth low-pass of each finite run of ``(time, columns)`` values.
+
+    The core of :func:`butterworth`, without its checks (``0 < cutoff_hz < rate_hz / 2``
+    and ``design_order ≥ 1`` are the caller's).  ``correct=False`` designs at
+    ``cutoff_hz`` itself, without Winter's correction, so the dual pass is at -6 dB
+    there.  Runs no longer than ``sosfiltfilt``'s default padding are left as they are.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new ``(time, columns)`` array.
+    """
+    design_hz = corrected_cutoff_hz(cutoff_hz, rate_hz, design_order) if correct else cutoff_hz
+    sos = butter(design_order, design_hz, fs=rate_hz, output="sos")
     padlen = 3 * (2 * len(sos) + 1)  # sosfiltfilt's default padding
     out = values.copy()
     for cols, mask in mask_groups(np.isfinite(values)):
@@ -108,4 +124,4 @@ def butterworth(data: Data, /, rate_hz: float | None = None, *, cutoff_hz: float
         for a, b in zip(starts, stops, strict=True):
             if b - a > padlen:
                 out[a:b, cols] = sosfiltfilt(sos, values[a:b, cols], axis=0, padlen=padlen)
-    return rebuild(out)
+    return out

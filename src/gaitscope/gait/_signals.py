@@ -9,6 +9,7 @@ from gaitscope.data.events import Events
 from gaitscope.data.motion import Motion
 from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.filters._butterworth import _zero_lag
 from gaitscope.skeleton import canonical_names
 
 SIDES_LR = ("L", "R")
@@ -36,16 +37,19 @@ def _fill(x: np.ndarray) -> np.ndarray:
 
 
 def _lowpass(x: np.ndarray, rate_hz: float, cutoff_hz: float | None) -> np.ndarray:
-    """Zero-lag Butterworth low-pass along axis 0 (NaN gaps bridged first).
+    """Zero-lag Butterworth low-pass along axis 0 (NaN gaps bridged first), shape kept.
 
-    2nd order run forwards and backwards (4th order overall); ``cutoff_hz=None``, a
-    cut-off at or above Nyquist, or fewer than 16 frames leave ``x`` unfiltered.
+    2nd order run forwards and backwards (4th order overall), designed at ``cutoff_hz``
+    itself: unlike :func:`~gaitscope.filters.butterworth` there is no Winter correction,
+    so the dual pass is at -6 dB there (the detectors' defaults and tested tolerances
+    assume this).  ``cutoff_hz=None``, a cut-off at or above Nyquist, or fewer than 16
+    frames leave ``x`` unfiltered; so does a point seen in fewer than two frames.
     """
     x = _fill(x)
     if cutoff_hz is None or cutoff_hz >= 0.5 * rate_hz or x.shape[0] < 16:
         return x
-    sos = signal.butter(2, cutoff_hz / (0.5 * rate_hz), output="sos")
-    return signal.sosfiltfilt(sos, x, axis=0)
+    out = _zero_lag(x.reshape(x.shape[0], -1), rate_hz, cutoff_hz, 2, correct=False)
+    return out.reshape(x.shape)
 
 
 def foot_points(data: Trial | Motion) -> dict[str, np.ndarray]:

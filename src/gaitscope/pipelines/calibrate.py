@@ -227,7 +227,7 @@ def calibrate_folder(folder: str | os.PathLike[str], *, board: str = "checkerboa
     warnings: list[str] = []
     cams: list[Camera] = []
     for name, source in _cameras_in(root / "intrinsic"):
-        fit = IntrinsicCalibration(**calib.__dict__).calibrate(source, name=name)
+        fit = calib.clone().calibrate(source, name=name)
         intrinsics[name] = fit
         cams.append(fit.camera_)
         rep = calibration_report(fit)
