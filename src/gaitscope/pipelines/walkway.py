@@ -109,15 +109,26 @@ def _sensing_columns(pressure: Pressure, corners_px: np.ndarray, length_m: float
 
 
 def _forefoot_anchors(fa, t_s: np.ndarray, side: str, size: np.ndarray,
-                      fraction: float = 0.2) -> np.ndarray:
+                      fraction: float = 0.2, margin: int = 3) -> np.ndarray:
     """M of each step at the camera frames (walkway times ``t_s``) in which its forefoot
     carries at least ``fraction`` of its largest load — the toe is planted, so the
     ankle–M distance is the foot's.  ``(frames, 2, 3)`` (R, L), NaN elsewhere; the
-    sub-sensel peak (``m_refined_m``), turned into the near/far frame for ``side``."""
+    sub-sensel peak (``m_refined_m``), turned into the near/far frame for ``side``.
+    A step touching the mat's border still anchors if it is as long as the whole steps
+    (≥ 90 % of their median: only its side was clipped) and its peak lies ``margin``
+    sensels or more inside the sensing area; a step cut short along the walk does not
+    (its peak may be a heel's)."""
     m = np.full((len(t_s), 2, 3), np.nan)
+    rows, cols = fa.labels_.shape[-2:]
+    whole = [s.length_m for s in fa.steps_ if not s.on_edge]
     for s in fa.steps_:
         fore = s.region_force_n[:, 2]
-        if s.on_edge or not fore.max() > 0:
+        if s.on_edge:            # cut by the mat's border: usable if only the side was
+            r, c = s.m_sensel    # touched — as long as a whole step, peak well inside
+            if (not whole or s.length_m < 0.9 * float(np.median(whole))
+                    or min(r, c, rows - 1 - r, cols - 1 - c) < margin):
+                continue
+        if not fore.max() > 0:
             continue
         load = np.interp(t_s, fa.times_s_, fore, left=0.0, right=0.0)
         xy = s.m_refined_m if side == "R" else size - s.m_refined_m
