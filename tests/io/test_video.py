@@ -15,6 +15,7 @@ import pytest
 from gaitscope.errors import InvalidInput
 from gaitscope.io.video import (
     VideoInfo,
+    image_files,
     iter_frames,
     read_frames,
     video_info,
@@ -106,6 +107,17 @@ def test_image_sequence_natural_sort_pattern_and_gray(tmp_path):
     gray = frames[..., 1]
     write_image_sequence(tmp_path / "g", gray)
     np.testing.assert_array_equal(read_frames(tmp_path / "g", gray=True), gray)
+
+
+def test_image_files_natural_order_suffix_and_pattern(tmp_path):
+    for name in ("img10.png", "img2.PNG", "img1.png", "notes.txt", "img3.jpg"):
+        (tmp_path / name).write_bytes(b"")
+    (tmp_path / "img4.png").mkdir()                     # a folder is no image
+    assert [p.name for p in image_files(tmp_path)] == ["img1.png", "img2.PNG", "img3.jpg",
+                                                       "img10.png"]
+    assert [p.name for p in image_files(str(tmp_path), "img1*")] == ["img1.png", "img10.png"]
+    with pytest.raises(InvalidInput, match="no image files matching '\\*.bmp'"):
+        image_files(tmp_path, "*.bmp")
 
 
 def test_write_image_sequence_replaces_folder_atomically(tmp_path):

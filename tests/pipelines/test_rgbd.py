@@ -69,6 +69,31 @@ def test_still_camera_levelled_on_the_floor():
     assert np.isfinite(err).sum() >= 0.95 * detected.sum() and detected.sum() > 100
 
 
+def test_capture_decodes_each_depth_frame_once(monkeypatch):
+    from gaitscope.io.depth import decode_depth_rgb8, encode_depth_rgb8
+    from gaitscope.pipelines.rgbd import RGBDCapture
+    from gaitscope.rgbd import stream
+
+    seq = rgbd_robot(seed=0, moving=False, n_frames=3, image_size=(320, 240)).sensors["rgbd"]
+    kp, cam = _exact(seq)
+    mm = np.rint(np.nan_to_num(seq.depth_m, nan=0.0) * 1000).astype(np.uint16)
+    calls = []
+
+    def counted(img, **kw):
+        calls.append(1)
+        return decode_depth_rgb8(img, **kw)
+
+    monkeypatch.setattr(stream, "decode_depth_rgb8", counted)
+    cap = RGBDCapture(cam, kp.names).reset()
+    ref = RGBDCapture(cam, kp.names).reset()
+    for i in range(len(seq)):
+        f = cap.process(seq.color[i], encode_depth_rgb8(mm[i]), (kp.xy[0, i], kp.confidence[0, i]))
+        g = ref.process(seq.color[i], mm[i], (kp.xy[0, i], kp.confidence[0, i]))
+        np.testing.assert_allclose(f.raw_m, g.raw_m, atol=1e-9, equal_nan=True)
+        np.testing.assert_allclose(f.camera_R, g.camera_R, atol=1e-12)
+    assert len(calls) == len(seq)                       # one decode per frame
+
+
 @pytest.fixture(scope="module")
 def moving():
     sc = rgbd_robot(seed=0, moving=True, n_frames=16, survey_frames=24)

@@ -84,6 +84,21 @@ def test_uint16_and_streamed_8bit_depth_give_the_same_joints(twin):
     np.testing.assert_allclose(rgb8, ref, atol=1e-6, equal_nan=True)
 
 
+def test_stream_hands_back_the_decoded_depth_frame(twin):
+    seq, cam, kp = twin
+    mm = np.rint(np.nan_to_num(seq.depth_m[0], nan=0.0) * 1000).astype(np.uint16)
+    as_m = np.where(mm > 0, mm / 1000.0, np.nan)
+    stream = RGBDStream(cam, names=kp.names).reset()
+    assert stream.depth_frame_m_ is None
+    for depth in (mm, encode_depth_rgb8(mm)):
+        stream.process(None, depth, (kp.xy[0, 0], kp.confidence[0, 0]))
+        # the raw frame in metres (1 mm units, NaN at 0), not the filtered one
+        np.testing.assert_allclose(stream.depth_frame_m_, as_m, atol=1e-6, equal_nan=True)
+    stream.process(None, seq.depth_m[1], (kp.xy[0, 1], kp.confidence[0, 1]))
+    assert stream.depth_frame_m_ is seq.depth_m[1] or np.shares_memory(stream.depth_frame_m_,
+                                                                          seq.depth_m[1])
+
+
 def test_accuracy_latency_and_keypoints2d_frames(twin):
     seq, cam, kp = twin
     stream = RGBDStream(cam, depth_filter=DepthFilter(window_frames=3))

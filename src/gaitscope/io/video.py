@@ -21,7 +21,7 @@ import numpy as np
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import atomic_dir, atomic_path, existing_file
 
-__all__ = ["VideoInfo", "video_info", "iter_frames", "read_frames", "read_image",
+__all__ = ["VideoInfo", "video_info", "iter_frames", "read_frames", "read_image", "image_files",
            "write_video", "write_image_sequence", "IMAGE_SUFFIXES"]
 
 #: Suffixes recognised as images in a folder source.
@@ -52,7 +52,28 @@ def _natural_key(name: str) -> list[object]:
     return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]
 
 
-def _image_files(folder: Path, pattern: str) -> list[Path]:
+def image_files(folder: str | os.PathLike[str], pattern: str = "*") -> list[Path]:
+    """The image files of a folder, in natural order (``frame2`` before ``frame10``).
+
+    Parameters
+    ----------
+    folder
+        Folder of numbered images.
+    pattern
+        Glob pattern the file names must match (e.g. ``"*.png"``); only files with a
+        suffix in :data:`IMAGE_SUFFIXES` (any case) are kept.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The matching files, sorted by name with digit runs compared as numbers.
+
+    Raises
+    ------
+    InvalidInput
+        When no file matches.
+    """
+    folder = Path(folder)
     files = [p for p in folder.glob(pattern)
              if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES]
     if not files:
@@ -120,7 +141,7 @@ def video_info(path_or_folder: str | os.PathLike[str], *, pattern: str = "*") ->
     """
     src = _source(path_or_folder)
     if src.is_dir():
-        files = _image_files(src, pattern)
+        files = image_files(src, pattern)
         h, w = _read_image(files[0], gray=True).shape[:2]
         return VideoInfo(frames=len(files), rate_hz=math.nan, size=(w, h))
     cap = _open_capture(src)
@@ -188,7 +209,7 @@ def iter_frames(path_or_folder: str | os.PathLike[str], *, start: int = 0,
     _check_range(start, stop, step)
     src = _source(path_or_folder)
     if src.is_dir():
-        files = _image_files(src, pattern)[start:stop:step]
+        files = image_files(src, pattern)[start:stop:step]
         shape = None
         for f in files:
             img = _read_image(f, gray)

@@ -190,16 +190,17 @@ class RGBDCapture:
         if not hasattr(self, "n_frames_"):
             self.reset()
         lifted = self.stream_.process(color, depth, keypoints_frame)
+        depth_m = self.stream_.depth_frame_m_          # decoded once, by the stream
         xy = np.asarray(keypoints_frame[0], dtype=float)
         t1 = time.perf_counter()
         if self.localizer_ is None:
-            R, t = self._static_pose(self._as_metres(depth))
+            R, t = self._static_pose(depth_m)
             mode, inliers = "static", 0
         else:
             mask = None
             if self.mask_margin is not None and np.isfinite(xy).all(axis=1).sum() >= 2:
                 mask = human_mask(xy, self.camera.size, self.mask_margin)
-            pose = self.localizer_.localize(color, self._as_metres(depth), mask).pose_
+            pose = self.localizer_.localize(color, depth_m, mask).pose_
             R, t, mode, inliers = pose.R, pose.t, pose.mode, pose.n_inliers
             if self.level_ is not None and np.isfinite(R).all():
                 R_l, t_l = self.level_          # map → world; camera pose in the world
@@ -214,9 +215,6 @@ class RGBDCapture:
         self.n_frames_ += 1
         return CaptureFrame(self.n_frames_ - 1, np.array(joints), raw_w, depth_c, R, t, mode,
                             int(inliers), (time.perf_counter() - t0) * 1e3, loc_ms)
-
-    def _as_metres(self, depth: np.ndarray) -> np.ndarray:
-        return self.stream_._depth_m(depth)
 
     def run(self, frames: Iterable[tuple[np.ndarray, np.ndarray, tuple]]) -> Iterator[CaptureFrame]:
         """Process ``(color, depth, (xy, confidence))`` frames as they arrive."""
@@ -421,11 +419,11 @@ def read_frames(color_dir: str | os.PathLike[str], depth_dir: str | os.PathLike[
     from two folders of numbered images (16-bit depth PNGs, ``depth_scale`` units per
     metre), matched by order; different counts or sizes are one clear error."""
     from gaitscope.io.depth import read_depth_png
-    from gaitscope.io.video import _image_files
+    from gaitscope.io.video import image_files
     from gaitscope.io.video import read_frames as read_images
 
     colors = read_images(color_dir)
-    files = _image_files(Path(depth_dir), "*.png")
+    files = image_files(depth_dir, "*.png")
     if len(files) != len(colors):
         raise InvalidInput(f"{len(files)} depth frames for {len(colors)} colour frames",
                            source=depth_dir, field="frames")

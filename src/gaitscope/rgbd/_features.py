@@ -8,6 +8,9 @@ from typing import NamedTuple
 import cv2
 import numpy as np
 
+from gaitscope.data import Camera
+from gaitscope.rgbd.lift import back_project
+
 __all__ = ["OrbParams", "detect_orb", "backproject", "match_ratio", "PnPResult", "solve_pnp",
            "rotation_angle_deg"]
 
@@ -50,8 +53,9 @@ def backproject(uv: np.ndarray, depth_m: np.ndarray, K: np.ndarray, dist: np.nda
 
     A pixel gets NaN when its depth is missing or outside ``depth_range_m``, or when
     its 3×3 neighbourhood has a hole or spans more than ``edge_jump`` × its depth (a
-    depth edge, where colour and depth disagree).  ``dist``: OpenCV distortion, the
-    pixels are undistorted first.
+    depth edge, where colour and depth disagree).  ``K (3, 3)`` and ``dist (5,)`` (or
+    ``(4,)``; ``None``: none) are OpenCV intrinsics and distortion; the pin-hole step is
+    :func:`gaitscope.rgbd.lift.back_project`, which undistorts the pixels first.
 
     Returns
     -------
@@ -71,12 +75,9 @@ def backproject(uv: np.ndarray, depth_m: np.ndarray, K: np.ndarray, dist: np.nda
     with np.errstate(invalid="ignore"):
         ok = (np.isfinite(patch).all(axis=1) & (z >= depth_range_m[0]) & (z <= depth_range_m[1])
               & (np.ptp(patch, axis=1) <= edge_jump * z))
-    if dist is not None and np.any(np.asarray(dist) != 0):
-        xy = cv2.undistortPoints(uv.reshape(-1, 1, 2), K, np.asarray(dist, float)).reshape(-1, 2)
-    else:
-        xy = (uv - K[:2, 2]) / np.diag(K)[:2]
-        xy[:, 0] -= K[0, 1] * xy[:, 1] / K[0, 0]
-    pts = np.column_stack([xy * z[:, None], z])
+    cam = Camera("depth", (w, h), K, np.zeros(5) if dist is None else dist, np.eye(3),
+                 np.zeros(3))
+    pts = back_project(uv, z, cam)
     pts[~ok] = np.nan
     return pts
 

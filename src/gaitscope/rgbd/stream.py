@@ -83,6 +83,16 @@ class RGBDStream:
         Margin around the keypoints' bounding box filtered for the lifter, pixels
         (``None``: filter whole frames).
 
+    Attributes
+    ----------
+    depth_frame_m_
+        The last processed frame's depth decoded to metres, ``(H, W)`` float, NaN where
+        invalid, before filtering (the input itself when it came as float metres); for
+        stages downstream of the stream that need the whole frame (localization), so
+        depth is decoded once per frame.
+    n_frames_
+        Frames processed since the last :meth:`reset`.
+
     Examples
     --------
     >>> from gaitscope.data import Camera
@@ -120,6 +130,7 @@ class RGBDStream:
                          else JointTracker())
         self.names_ = None if self.names is None else tuple(self.names)
         self._offsets = None
+        self.depth_frame_m_ = None
         self.n_frames_ = 0
         return self
 
@@ -150,7 +161,7 @@ class RGBDStream:
         if not hasattr(self, "n_frames_"):
             self.reset()
         xy, conf = self._keypoints(keypoints_2d_frame)
-        depth_m = self._depth_m(depth)
+        depth_m = self.depth_frame_m_ = self._depth_m(depth)
         roi = None
         if self.roi_margin_px is not None:
             with np.errstate(invalid="ignore"):
