@@ -135,6 +135,18 @@ def test_left_camera_step_ambiguity_resolved_by_stance_sides():
     assert abs(abs(paper.t1_s - START_S) - 0.55) < 0.05
     r = run_walkway(sc.sensors["pressure"], kp, cam, corners, side="L")
     assert abs(r.t1_s - START_S) < 0.005
+    # the clock moved by one whole step (the stances' sides settled it)
+    from gaitscope.pipelines.walkway import _sensing_columns
+    from gaitscope.tactile import FootprintAnalysis, TemporalFusion
+
+    w = sc.sensors["walkway"]
+    fa = FootprintAnalysis(sensing_offset_m=w.sensing_offset_m).fit(sc.sensors["pressure"])
+    tf = TemporalFusion().fit(
+        kp, fa.equal_load_s_, steps=[(s.side, s.onset_s, s.offset_s) for s in fa.steps_
+                                     if not s.on_edge],
+        roi_x_px=_sensing_columns(sc.sensors["pressure"], corners, 2.035, 0.455,
+                                  w.sensing_offset_m))
+    assert abs(tf.step_shift_) == 1
     m = sc.trial.motion
     true = np.linalg.norm(m["knee_l"] - m["ankle_l"], axis=1).mean()
     assert r.fit_lengths_m["shank"] == pytest.approx(true, abs=0.004)

@@ -131,3 +131,40 @@ def test_invalid_inputs_raise():
         bf.PassBoneFit().fit(np.ones((3, 12, 3)), np.zeros(2), np.zeros((3, 2, 3)))
     with pytest.raises(InvalidInput):
         bf.walkway_rays("camera", np.zeros((4, 2)), np.zeros((1, 2)))
+
+
+def test_upper_body_left_out_without_a_trunk_frame():
+    """The far hip never seen (seed 000's premise): no frame ties the arms to the legs,
+    so the arm lengths are NaN instead of a confident wrong scale; the legs still fit."""
+    rays, centre, m, wk, _, _, motion = _twin_pass()
+    rays[:, 7] = np.nan                                  # hip_l
+    fit = bf.PassBoneFit().fit(rays, centre, m)
+    got = dict(zip(bf.LENGTH_NAMES, fit.lengths_m_, strict=True))
+    for name in ("shoulder_width", "upper_arm", "forearm", "trunk"):
+        assert np.isnan(got[name]), name
+    true = _true_lengths(wk, motion)
+    assert abs(got["shank"] - true["shank"]) < 0.004
+    assert fit.converged_
+
+
+def test_near_side_start_for_a_left_camera_order():
+    """Only the near foot has M, the near side being index 1 (camera on the left, in
+    this pass's labels swapped): the far side must start farther from the camera."""
+    rays, centre, m, wk, _, _, motion = _twin_pass()
+    swap = np.arange(12).reshape(6, 2)[:, ::-1].ravel()
+    rays, m = rays[:, swap], m[:, ::-1].copy()
+    m[:, 0] = np.nan                                    # the far foot (now index 0)
+    fit = bf.PassBoneFit().fit(rays, centre, m, near_side=1)
+    true = _true_lengths(wk, motion)
+    for name in ("thigh", "shank", "forearm"):
+        k = bf.LENGTH_NAMES.index(name)
+        assert abs(fit.lengths_m_[k] - true[name]) < 0.006, name
+
+
+def test_invalid_settings_raise():
+    for kw in ({"sigma_bone_m": 0.0}, {"sigma_plane_m": np.nan}, {"max_iterations": 0}):
+        with pytest.raises(InvalidInput):
+            bf.PassBoneFit(**kw)
+    rays, centre, m, *_ = _twin_pass(20)
+    with pytest.raises(InvalidInput, match="near_side"):
+        bf.PassBoneFit().fit(rays, centre, m, near_side=2)

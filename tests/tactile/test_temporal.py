@@ -11,11 +11,11 @@ from gaitscope.errors import InvalidInput
 from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.scenes import walkway_lab
 from gaitscope.tactile.footprints import FootprintAnalysis
+from gaitscope.tactile.stance import stance_intervals
 from gaitscope.tactile.temporal import (
     TemporalFusion,
     feet_distance_px,
     matching_cost,
-    stance_intervals,
     widest_feet_frames,
 )
 
@@ -126,8 +126,10 @@ def test_twin_stance_refinement(lab, rate_hz, start_s):
     fus = TemporalFusion().fit(kp, fa.equal_load_s_, roi_x_px=_roi(scene), steps=_stance(fa))
     assert 0.02 < fus.offset_coarse_s_ - start_s < 0.055   # the paper's moments alone
     assert abs(fus.offset_s_ - start_s) < 0.005            # measured −1.6…+1.9 ms (goal 5)
-    assert abs(fus.t1_s_ - fus.camera_to_walkway_s(fus.frames_[0])) < 1e-12
-    assert len(fus.stance_residual_s_) >= 1
+    assert fus.step_shift_ == 0
+    # every walkway step wholly on the mat found its camera stance, within 10 ms
+    assert len(fus.stance_residual_s_) == len(_stance(fa))
+    assert np.max(np.abs(fus.stance_residual_s_)) < 0.01
 
 
 def test_stance_intervals_bracket_true_contacts(lab):
@@ -136,7 +138,9 @@ def test_stance_intervals_bracket_true_contacts(lab):
     ev = scene.trial.events
     got = stance_intervals(kp)
     assert {s for s, _, _ in got} == {"L", "R"}
-    for side, a, b in (g for g in got if g[1] > 0.5):   # the twin's first step settles
+    later = [g for g in got if g[1] > 0.5]             # the twin's first step settles
+    assert len(later) >= 4                              # 3.5 s of walking, two feet
+    for side, a, b in later:
         hs = ev.time_s[(ev.kind == "heel_strike") & (ev.side == side)]
         to = ev.time_s[(ev.kind == "toe_off") & (ev.side == side)]
         # the heel keypoint settles after contact and the toe lifts before toe off
@@ -177,3 +181,26 @@ def test_twin_missing_walkway_moment_needs_bracket(lab):
         kp, fa.equal_load_s_[1:], roi_x_px=_roi(scene))
     assert len(fus.pairs_) == 1
     assert abs(fus.offset_s_ - start) < 0.015
+
+
+def test_stance_refinement_abstains_and_validates(lab):
+    seed, scene, fa = lab
+    kp = _camera(scene, 30.0, 0.137, 0.0, seed)
+    coarse = TemporalFusion().fit(kp, fa.equal_load_s_, roi_x_px=_roi(scene))
+    # walkway stances no camera stance lasts as long as: the coarse clock stays
+    odd = [(side, a, a + 0.1) for side, a, _ in _stance(fa)]
+    fus = TemporalFusion().fit(kp, fa.equal_load_s_, roi_x_px=_roi(scene), steps=odd)
+    assert fus.offset_s_ == coarse.offset_s_ and len(fus.stance_residual_s_) == 0
+    with pytest.raises(InvalidInput, match="steps"):
+        TemporalFusion().fit(kp, fa.equal_load_s_, steps=[("left", 1.0, 1.5)])
+    with pytest.raises(InvalidInput, match="cutoff"):
+        stance_intervals(kp, cutoff_hz=20.0)                 # ≥ Nyquist at 30 fps
+    assert stance_intervals(_first_frames(kp, 2)) == []        # too short to tell
+
+
+def _first_frames(kp, n):
+    import dataclasses
+
+    return dataclasses.replace(kp, xy=kp.xy[:, :n],
+                               confidence=None if kp.confidence is None
+                               else kp.confidence[:, :n])

@@ -4,6 +4,8 @@
   pressure, the pressure peak M of each step, the moments of equal load (§2.1–2.2.1);
 - :mod:`~gaitscope.tactile.temporal`: feet distance in the image, its widest moments,
   the matching function f(T1) and the camera → walkway clock (§2.1);
+- :mod:`~gaitscope.tactile.stance`: beyond the paper, the feet's stances in both
+  sensors, refining that clock and settling its step;
 - :mod:`~gaitscope.tactile.spatial`: the frame image against eq. (2), γ ratios
   (eqs. 4–5), sensor → camera coordinates (eq. 6);
 - :mod:`~gaitscope.tactile.skeleton`: the paper's planes and joints (eqs. 3, 7–13),
@@ -39,11 +41,11 @@ from gaitscope.tactile.spatial import (
     sensor_to_camera,
     walkway_to_camera,
 )
+from gaitscope.tactile.stance import refine_offset, stance_intervals
 from gaitscope.tactile.temporal import (
     TemporalFusion,
     feet_distance_px,
     matching_cost,
-    stance_intervals,
     widest_feet_frames,
 )
 
@@ -52,5 +54,5 @@ __all__ = ["BONES", "JOINTS_2D", "JOINTS_3D", "LENGTH_NAMES", "REGION_NAMES", "F
            "back_project", "eq2_deviation", "equal_load_moments", "equal_proportion_model",
            "feet_distance_px", "frame_gammas", "hidden_joints", "image_coordinates",
            "lab_to_o1", "matching_cost", "o1_to_lab", "pair_plane_depths", "plane5_depth",
-           "sensor_to_camera", "stance_intervals", "walkway_rays", "walkway_to_camera",
-           "widest_feet_frames"]
+           "refine_offset", "sensor_to_camera", "stance_intervals", "walkway_rays",
+           "walkway_to_camera", "widest_feet_frames"]

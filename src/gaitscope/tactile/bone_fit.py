@@ -31,15 +31,20 @@ Residuals, per frame (weights ``1/σ``)
 Solver.  Each frame's residuals touch only its own 12 depths and the 8 shared lengths:
 the normal matrix is block-arrow shaped, as in bundle adjustment.  Levenberg–Marquardt
 steps eliminate the depths frame by frame (batched 12 × 12 solves) and solve the 8 × 8
-Schur complement for the lengths, so a step costs O(frames) and a 60-frame pass fits
-in tens of milliseconds.  (``scipy.optimize.least_squares`` cannot exploit the block
+Schur complement for the lengths, so a step costs O(frames); a 60-frame pass fits in
+0.1–0.5 s on one core.  (``scipy.optimize.least_squares`` cannot exploit the block
 structure: with a sparse Jacobian its LSMR steps converged in seconds to minutes, dense
-exact steps cost O(frames³).)  Uncertainty: the covariance ``s² S⁻¹`` of the lengths,
-``S`` the Schur complement at the solution (the lengths' block of ``(JᵀJ)⁻¹``) and
-``s²`` the residual variance per degree of freedom.
+exact steps cost O(frames³).)  It stops when no length moves by more than 1e-7 m and
+no depth by more than 1e-6 m in a step, or the cost falls by less than 1e-10 of itself.
+Uncertainty: the covariance ``s² S⁻¹`` of the lengths, ``S`` the Schur complement at
+the solution (``S⁻¹`` is the lengths' block of ``(JᵀJ)⁻¹``) and ``s²`` the residual
+variance per degree of freedom.
 
 Joints a detector does not see in a frame (NaN rays) drop out with every residual
 that touches them, so a pass with occlusions and joints leaving the image still fits.
+The arms and shoulders reach the metric legs only through the trunk rows, which need
+both shoulders and both hips in one frame: if no frame shows all four, the upper body
+is left out (its lengths NaN) rather than fitted at an arbitrary scale.
 
 Assumptions: hip and shoulder keypoints are visible in most frames (a 2D detector
 gives them; seed 000 deems them hidden); the planes and level priors are soft because
@@ -90,18 +95,27 @@ class PassBoneFit:
     joints_
         ``(frames, 12, 3)`` fitted joints, walkway coordinates (NaN where unseen, or
         seen with every partner joint of its residuals hidden).
-    cost_, n_iterations_
-        Final cost ``½ Σ e²`` and the steps the last stage took.
+    cost_, n_iterations_, converged_
+        Final cost ``½ Σ e²``, the steps the last stage took, and whether it met the
+        stopping rule (module notes) before ``max_iterations``.
     """
 
     def __init__(self, sigma_bone_m: float = 0.002, sigma_plane_m: float = 0.03,
                  sigma_level_m: float = 0.01, max_iterations: int = 200,
                  start_base_m: float = 0.12) -> None:
+        for name, v in (("sigma_bone_m", sigma_bone_m), ("sigma_plane_m", sigma_plane_m),
+                        ("sigma_level_m", sigma_level_m), ("start_base_m", start_base_m)):
+            if not (np.isfinite(v) and v > 0):
+                raise InvalidInput(f"expected a finite {name} > 0, got {v!r}", source=_SRC,
+                                   field=name)
+        if int(max_iterations) < 1:
+            raise InvalidInput(f"expected max_iterations ≥ 1, got {max_iterations!r}",
+                               source=_SRC, field="max_iterations")
         self.start_base_m = start_base_m
         self.sigma_bone_m = sigma_bone_m
         self.sigma_plane_m = sigma_plane_m
         self.sigma_level_m = sigma_level_m
-        self.max_iterations = max_iterations
+        self.max_iterations = int(max_iterations)
 
     def fit(self, rays: np.ndarray, centre_m: np.ndarray, m_points: np.ndarray, *,
             near_side: int = 0) -> PassBoneFit:
@@ -138,7 +152,12 @@ class PassBoneFit:
         if c.shape != (3,) or m.shape != (n, 2, 3):
             raise InvalidInput(f"expected centre (3,) and M ({n}, 2, 3), got {c.shape} and "
                                f"{m.shape}", source=_SRC, field="m_points")
+        if near_side not in (0, 1):
+            raise InvalidInput(f"expected near_side 0 or 1, got {near_side!r}", source=_SRC,
+                               field="near_side")
         seen = np.isfinite(r).all(-1)                                 # (n, 12)
+        if not seen[:, [0, 1, 6, 7]].all(1).any():                    # no trunk in any frame:
+            seen[:, :6] = False                                       # no metric upper body
         r = np.where(seen[..., None], r, [0.0, 0.0, 1.0])             # any finite ray
         has_m = np.isfinite(m).all(-1) & seen[:, 10:12]
         if has_m.sum() < 2:
@@ -165,8 +184,8 @@ class PassBoneFit:
         # continuation: first the swing planes as stiff as the bones (keeps every limb on
         # its side, away from the mirrored near/far minima), then at sigma_plane_m
         for w_plane in (max(w[1], w[0]), w[1]):
-            d, L, cost, n_iter = _levenberg_marquardt(problem, d, L, w[0], w_plane, w[2],
-                                                      self.max_iterations)
+            d, L, cost, n_iter, converged = _levenberg_marquardt(
+                problem, d, L, w[0], w_plane, w[2], self.max_iterations)
         e, Jd, JL = problem.linearise(d, L, w[0], w[1], w[2])
         S = _schur(Jd, JL, e, 0.0, problem.used_depth, problem.used_length)[0]
         dof = max(int(problem.row_ok.sum()) - int(problem.used_depth.sum())
@@ -180,6 +199,7 @@ class PassBoneFit:
         self.joints_ = np.where(problem.used_depth[..., None], c + d[..., None] * r, np.nan)
         self.cost_ = float(cost)
         self.n_iterations_ = int(n_iter)
+        self.converged_ = bool(converged)
         return self
 
 
@@ -337,14 +357,14 @@ def _levenberg_marquardt(problem: _Problem, d, L, w_b, w_p, w_l, max_iterations:
                 break
             lam *= 4.0
             if lam > 1e12:
-                return d, L, cost, it
-        converged = cost - new <= 1e-12 * cost or (
-            np.max(np.abs(dd), initial=0.0) < 1e-10 and np.max(np.abs(dL)) < 1e-10)
+                return d, L, cost, it, True       # no step lowers the cost: a minimum
+        converged = cost - new <= 1e-10 * cost or (
+            np.max(np.abs(dd), initial=0.0) < 1e-6 and np.max(np.abs(dL)) < 1e-7)
         d, L, cost = d_new, L_new, new
         lam = max(lam / 3.0, 1e-12)
         if converged:
-            break
-    return d, L, cost, it
+            return d, L, cost, it, True
+    return d, L, cost, max_iterations, False
 
 
 def walkway_rays(camera: Camera, corners_px: np.ndarray, uv_px: np.ndarray, *,

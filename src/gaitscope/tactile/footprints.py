@@ -99,8 +99,9 @@ class Footprint:
     onset_s, offset_s
         Sub-frame contact and lift-off: the step's force extrapolated linearly to zero
         from its first (last) two loaded frames, at most one frame before ``start_s``
-        (after ``end_s``).  Removes most of the frame quantisation from the stance
-        interval (used by :class:`~gaitscope.tactile.TemporalFusion`'s refinement).
+        (after ``end_s``); half a frame where the load does not rise (fall) there.
+        Removes most of the frame quantisation from the stance interval (used by
+        :mod:`gaitscope.tactile.stance`).
     """
 
     side: str
@@ -340,8 +341,10 @@ class FootprintAnalysis:
         m_m = centres[row, col].copy()
         img = kpa[a:b + 1].max(axis=0)
         dt = float(times[1] - times[0]) if n > 1 else 0.0
-        first = force[a] / max(force[a + 1] - force[a], 1e-12) if b > a else 1.0
-        last = force[b] / max(force[b - 1] - force[b], 1e-12) if b > a else 1.0
+        rise = force[a + 1] - force[a] if b > a else 0.0
+        fall = force[b - 1] - force[b] if b > a else 0.0
+        first = force[a] / rise if rise > 0 else 0.5       # not rising: half a frame
+        last = force[b] / fall if fall > 0 else 0.5
         m_ref = m_m + pitch * np.array([_parabola(img, row, col, 0),
                                         _parabola(img, row, col, 1)])
         return Footprint(side=side, start_s=float(times[a]), end_s=float(times[b]), label=lab,

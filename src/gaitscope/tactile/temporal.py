@@ -47,24 +47,10 @@ Bias (measured on the twin, ``walkway_lab`` seeds 0–5)
     calibrated with the processing it is used with.
 
 Refinement from stance intervals (beyond the paper, ``steps=``)
-    To remove that bias without calibrating a lead, the coarse T1 (which settles the
-    step) is refined by a second event both sensors see directly: each foot's stance.
-    The walkway gives every step's contact and lift-off (sub-frame,
-    :attr:`~gaitscope.tactile.footprints.Footprint.onset_s`); the camera gives the
-    intervals in which a foot is still — its heel or its toe moves slower than
-    ``speed_fraction`` of that foot's fastest toe speed (a planted foot, from heel
-    strike to toe off), with sub-frame threshold crossings.  Each interval's midpoint
-    is matched with the walkway step of the same side nearest it (within
-    ``refine_window_s`` of the coarse clock), and the offset is the median of the
-    midpoint differences, i.e. the minimiser of the same L1 matching function over
-    these moments.  Midpoints, because both sensors' thresholds shift start and end
-    by similar amounts in opposite directions (the walkway's loading rises through its
-    threshold after heel strike and falls before toe off; the camera's speed falls
-    through its threshold before heel strike and rises after toe off), which cancels.
-    Measured on the twin (seeds 0–5, 30 and 60 fps, exact keypoints): −3.1 to +1.9 ms
-    (−3.2 to +5.2 ms with whole walkway frames), against +31 to +42 ms for the paper's
-    moments alone.  Steps touching the border of
-    the sensing area are left out by the caller (their loaded interval is cut).
+    The coarse T1 (which settles the step) is refined by a second event both sensors
+    see directly, each foot's stance, which also carries its side: see
+    :mod:`gaitscope.tactile.stance`.  The coarse attributes ``cost_s_``, ``pairs_``
+    and ``residual_s_`` stay those of the paper's moments.
 
 Sub-frame moments
     The difference ``D_k = d_k − d_{k−1}`` belongs to the middle of frames k−1 and k;
@@ -77,13 +63,15 @@ Sub-frame moments
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, filtfilt, find_peaks
+from scipy.signal import find_peaks
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
+from gaitscope.tactile._signal import bridge_gaps as _bridge
+from gaitscope.tactile._signal import lowpass as _lowpass
+from gaitscope.tactile.stance import refine_offset
 
-__all__ = ["TemporalFusion", "feet_distance_px", "widest_feet_frames", "matching_cost",
-           "stance_intervals"]
+__all__ = ["TemporalFusion", "feet_distance_px", "widest_feet_frames", "matching_cost"]
 
 _SOURCE = "TemporalFusion"
 
@@ -181,63 +169,6 @@ def widest_feet_frames(distance_px: np.ndarray, *, rate_hz: float | None = None,
     return n
 
 
-def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe",
-                     heel: str = "heel", speed_fraction: float = 0.05,
-                     cutoff_hz: float | None = None, min_duration_s: float = 0.25
-                     ) -> list[tuple[str, float, float]]:
-    """The intervals in which each foot stands still in the image (module notes).
-
-    Parameters
-    ----------
-    keypoints
-        2D keypoints with ``{toe}_l/_r`` and ``{heel}_l/_r``.
-    camera
-        Which camera.
-    speed_fraction
-        A foot is still while its heel or its toe moves slower than this fraction of
-        its fastest toe speed (the 98th percentile, robust to detection spikes).
-    cutoff_hz
-        Optional zero-phase low-pass of the pixel tracks first (noisy detections).
-    min_duration_s
-        Shorter still intervals are ignored (a walking stance lasts ≥ 0.4 s; noisy
-        tracks break stillness into fragments).
-
-    Returns
-    -------
-    list of (side, start, end)
-        ``"L"``/``"R"`` and sub-frame times in seconds from frame 0, in order of side
-        then time; intervals touching the ends of the recording are left out.
-    """
-    if not isinstance(keypoints, Keypoints2D):
-        raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
-                           source=_SOURCE, field="keypoints")
-    rate = keypoints.rate_hz
-    xy = keypoints.xy[camera]
-    out: list[tuple[str, float, float]] = []
-    for side in "lr":
-        speed = []
-        for name in (f"{heel}_{side}", f"{toe}_{side}"):
-            p = np.stack([_bridge(xy[:, keypoints.index(name), a], 5) for a in (0, 1)], -1)
-            if cutoff_hz is not None:
-                p = np.stack([_lowpass(p[:, a], cutoff_hz / (rate / 2)) for a in (0, 1)], -1)
-            speed.append(np.linalg.norm(np.gradient(p, axis=0), axis=1) * rate)
-        if not np.isfinite(speed[1]).any():
-            continue
-        v = np.fmin(*speed)
-        threshold = speed_fraction * np.nanpercentile(speed[1], 98)   # robust to spikes
-        still = v < threshold
-        edges = np.diff(np.r_[0, still.astype(int), 0])
-        for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
-            if a == 0 or b == len(v) or (b - a) / rate < min_duration_s:
-                continue
-            if not np.isfinite(v[[a - 1, a, b - 1, b]]).all():
-                continue
-            ta = a - 1 + (v[a - 1] - threshold) / (v[a - 1] - v[a])
-            tb = b - 1 + (threshold - v[b - 1]) / (v[b] - v[b - 1])
-            out.append((side.upper(), ta / rate, tb / rate))
-    return out
-
-
 def matching_cost(t1_s: np.ndarray | float, frames: np.ndarray, rate_hz: float,
                   equal_load_s: np.ndarray, *, match: str = "nearest",
                   max_residual_s: float = np.inf) -> np.ndarray:
@@ -300,7 +231,8 @@ class TemporalFusion:
     t1_bounds_s
         Optional ``(lo, hi)`` search interval for T1.
     speed_fraction, stance_cutoff_hz, refine_window_s, max_stance_error_s
-        The stance refinement (module notes; used when :meth:`fit` gets ``steps``):
+        The stance refinement (:mod:`gaitscope.tactile.stance`; used when :meth:`fit`
+        gets ``steps``):
         stillness threshold, optional low-pass of the pixel tracks, how far (s) a
         camera stance midpoint may lie from its walkway step on the coarse clock, and
         how much its duration may differ from the walkway's (noisy tracks break or
@@ -330,7 +262,8 @@ class TemporalFusion:
         The offset from the paper's moments alone (before the stance refinement).
     stance_residual_s_
         Signed midpoint differences (walkway − camera, on the final clock) of the
-        stance pairs used by the refinement, ``(p,)``; empty without ``steps``.
+        stance pairs used by the refinement, ``(p,)``; empty without ``steps`` or when
+        no stance agreed (the coarse clock then stays).
     step_shift_
         Whole steps by which the stances moved the coarse clock (0: it was right).
     """
@@ -442,71 +375,19 @@ class TemporalFusion:
         return self
 
     def _refine(self, keypoints: Keypoints2D, steps) -> None:
-        """Median stance-midpoint offset around the coarse clock (module notes).
-
-        The feet distance knows no sides, so the coarse clock may be a whole step off
-        where the moments are few (gait is periodic).  Stances do know their side: the
-        coarse offset is kept when at least half the walkway steps find a camera stance
-        of the same side (and about the same duration) within ``refine_window_s``;
-        otherwise the offsets one and two steps either side are scored the same way and
-        the best-supported one is refined if two stances or more agree (ties keep the
-        coarse).  No agreeing stance: the coarse clock stays.
-        """
-        still = stance_intervals(keypoints, speed_fraction=self.speed_fraction,
-                                 cutoff_hz=self.stance_cutoff_hz)
-        step_s = (float(np.median(np.diff(self.frames_))) / self.rate_hz_
-                  if len(self.frames_) > 1 else 0.0)
-        best: tuple[int, float, list[float]] | None = None
-        for k in ((0, -1, 1, -2, 2) if step_s > 2 * self.refine_window_s else (0,)):
-            centre = self.offset_s_ + k * step_s
-            diffs = []
-            for side, start, end in steps:
-                mid, length = 0.5 * (float(start) + float(end)), float(end) - float(start)
-                cand = [mid - 0.5 * (a + b) for s, a, b in still
-                        if s == side and abs((b - a) - length) <= self.max_stance_error_s]
-                if cand:
-                    d = min(cand, key=lambda x, c=centre: abs(x - c))
-                    if abs(d - centre) <= self.refine_window_s:
-                        diffs.append(d)
-            if diffs and (best is None or len(diffs) > len(best[2])):
-                best = (k, centre, diffs)
-            if k == 0 and 2 * len(diffs) >= len(steps):
-                break                 # most steps agree with the coarse clock: keep it
-        if best is not None and best[0] != 0 and len(best[2]) < 2:
-            best = None               # a whole-step move needs two agreeing stances
-        if best is not None:
-            self.step_shift_ = best[0]
-            self.offset_s_ = float(np.median(best[2]))
+        """The stance refinement of the coarse clock (:func:`refine_offset`)."""
+        found = refine_offset(self.offset_s_, keypoints, steps,
+                              speed_fraction=self.speed_fraction,
+                              cutoff_hz=self.stance_cutoff_hz,
+                              window_s=self.refine_window_s,
+                              max_stance_error_s=self.max_stance_error_s,
+                              bounds_s=None if self.t1_bounds_s is None else
+                              tuple(v - self.frames_[0] / self.rate_hz_
+                                    for v in sorted(self.t1_bounds_s)))
+        if found is not None:
+            self.offset_s_, self.step_shift_, self.stance_residual_s_ = found
             self.t1_s_ = self.offset_s_ + self.frames_[0] / self.rate_hz_
-            self.stance_residual_s_ = np.asarray(best[2]) - self.offset_s_
 
     def camera_to_walkway_s(self, frames: np.ndarray | float) -> np.ndarray:
         """Walkway time of camera frame indices ``frames`` (any shape, sub-frame ok)."""
         return self.offset_s_ + np.asarray(frames, float) / self.rate_hz_
-
-
-def _bridge(d: np.ndarray, max_gap: int) -> np.ndarray:
-    """Fill NaN runs of at most ``max_gap`` samples linearly between finite ends."""
-    d = d.copy()
-    bad = ~np.isfinite(d)
-    if not bad.any() or bad.all():
-        return d
-    idx = np.arange(len(d))
-    filled = np.interp(idx, idx[~bad], d[~bad])
-    edges = np.diff(np.r_[0, bad.astype(int), 0])
-    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
-        if b - a <= max_gap and a > 0 and b < len(d):
-            d[a:b] = filled[a:b]
-    return d
-
-
-def _lowpass(d: np.ndarray, wn: float) -> np.ndarray:
-    """Zero-phase low-pass of each finite run of ``d`` long enough to filter."""
-    b, a = butter(2, wn)
-    out = d.copy()
-    ok = np.isfinite(d)
-    edges = np.diff(np.r_[0, ok.astype(int), 0])
-    for s, e in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
-        if e - s > 9:
-            out[s:e] = filtfilt(b, a, d[s:e])
-    return out

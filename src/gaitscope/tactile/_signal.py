@@ -1,0 +1,35 @@
+"""1-D signal helpers shared by the temporal fusion and the stance detection."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+__all__ = ["bridge_gaps", "lowpass"]
+
+
+def bridge_gaps(d: np.ndarray, max_gap: int) -> np.ndarray:
+    """Fill NaN runs of at most ``max_gap`` samples linearly between finite ends."""
+    d = d.copy()
+    bad = ~np.isfinite(d)
+    if not bad.any() or bad.all():
+        return d
+    idx = np.arange(len(d))
+    filled = np.interp(idx, idx[~bad], d[~bad])
+    edges = np.diff(np.r_[0, bad.astype(int), 0])
+    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+        if b - a <= max_gap and a > 0 and b < len(d):
+            d[a:b] = filled[a:b]
+    return d
+
+
+def lowpass(d: np.ndarray, wn: float) -> np.ndarray:
+    """Zero-phase low-pass of each finite run of ``d`` long enough to filter."""
+    b, a = butter(2, wn)
+    out = d.copy()
+    ok = np.isfinite(d)
+    edges = np.diff(np.r_[0, ok.astype(int), 0])
+    for s, e in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+        if e - s > 9:
+            out[s:e] = filtfilt(b, a, d[s:e])
+    return out
