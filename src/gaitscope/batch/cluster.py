@@ -57,7 +57,7 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
                            field="n_workers")
     # a Client given cluster keywords starts its own LocalCluster and closes it with itself
     return Client(n_workers=n_workers, threads_per_worker=threads_per_worker,
-                  processes=processes, dashboard_address=None)
+                  processes=processes, dashboard_address=":0")   # any free port
 
 
 @contextmanager
