@@ -147,6 +147,9 @@ def analyze(
     cutoff_hz: Annotated[float | None, typer.Option(
         help="Low-pass the trajectories first (zero-lag Butterworth); default: as recorded.")]
     = None,
+    fill_gaps_s: Annotated[float | None, typer.Option(
+        help="Fill trajectory gaps up to this long (s, cubic spline) first; the frames "
+             "filled per point go into parameters.json and the report.")] = None,
     measure: Annotated[list[str] | None, typer.Option(
         "--measure", help="A subject measurement in millimetres overriding the file's, e.g. "
                           "--measure leg_length_l=940 --measure knee_width_r=105 "
@@ -163,7 +166,8 @@ def analyze(
         calib = io.read_trial(static) if static is not None else None
         result = analyze_trial(walk, calib, flat_foot=flat_foot, cutoff_hz=cutoff_hz,
                                marker_diameter_m=None if marker_diameter_mm is None
-                               else marker_diameter_mm / 1000.0, measurements=measurements)
+                               else marker_diameter_mm / 1000.0, measurements=measurements,
+                               max_gap_s=fill_gaps_s)
         files = write_analysis(result, out)
     p = result.parameters
     table = Table(title=f"{trial.name} — {result.model} model", title_justify="left")

@@ -72,3 +72,33 @@ def test_opencap_trc_is_turned_z_up_and_renamed():
     assert result.model == "joint-centres"
     assert 1.2 < result.parameters.speed_m_s < 1.8          # 5.5 m in 3.7 s
     assert 0.05 < result.parameters.per_side["L"]["step_width_m"][0] < 0.2
+
+
+def test_gap_filling_is_counted_and_reported(tmp_path):
+    """Gaps up to ``max_gap_s`` are filled (cubic spline) and counted per point; the
+    filled trajectory is within 1 mm of the truth; parameters.json carries the counts."""
+    import json
+
+    from gaitscope.data import Motion
+
+    truth = walk(duration_s=4.0)
+    pos = np.array(truth.motion.positions)
+    k = truth.motion.names.index("ankle_l")
+    pos[150:156, k] = np.nan                                  # 6 frames = 60 ms at 100 Hz
+    pos[250:290, k] = np.nan                                  # 40 frames: too long
+    gapped = truth.replace(motion=Motion(pos, truth.motion.names, truth.motion.rate_hz))
+    result = analyze_trial(gapped, max_gap_s=0.1)
+    assert result.gaps_filled["ankle_l"] == 6
+    assert sum(result.gaps_filled.values()) == 6
+    filled = result.trial.motion["ankle_l"]
+    assert np.abs(filled[150:156] - truth.motion["ankle_l"][150:156]).max() < 1e-3
+    assert np.isnan(filled[250:290]).all()
+    write_analysis(result, tmp_path)
+    doc = json.loads((tmp_path / "parameters.json").read_text())
+    assert doc["gaps_filled"]["ankle_l"] == 6
+    from gaitscope.report.data import load_result
+    from gaitscope.report.sections import point_rows
+
+    rows = {r["name"]: r for r in point_rows(load_result(tmp_path))}
+    assert rows["ankle_l"]["filled"] == 6                    # the report's quality table
+    assert analyze_trial(gapped).gaps_filled == {}

@@ -55,6 +55,8 @@ class Analysis:
     event_check
         When the file held events: kind → median absolute error (s) of the detected
         events against them, and counts.
+    gaps_filled
+        Point → frames filled by the gap filling (``max_gap_s``); empty without it.
     """
 
     trial: Trial
@@ -64,6 +66,7 @@ class Analysis:
     bone_lengths_m: dict[str, tuple[float, float]] = field(default_factory=dict)
     gps: dict[str, tuple[float, dict[str, float]]] = field(default_factory=dict)
     event_check: dict[str, float] = field(default_factory=dict)
+    gaps_filled: dict[str, int] = field(default_factory=dict)
 
 
 def _has_pig_markers(trial: Trial) -> bool:
@@ -170,7 +173,8 @@ def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
 def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool = False,
                   marker_diameter_m: float | None = None, cutoff_hz: float | None = None,
                   detect_events: bool = True,
-                  measurements: dict[str, float] | None = None) -> Analysis:
+                  measurements: dict[str, float] | None = None,
+                  max_gap_s: float | None = None) -> Analysis:
     """Analyse one walking trial.
 
     Parameters
@@ -191,6 +195,10 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     measurements
         Subject measurements (keys of :data:`gaitscope.data.SUBJECT_PARAMETERS`, metres)
         overriding the file's ``PROCESSING`` values.
+    max_gap_s
+        Fill gaps of each trajectory up to this long (cubic spline,
+        :func:`~gaitscope.filters.fill_gaps`) before filtering; the frames filled per
+        point are reported (:attr:`Analysis.gaps_filled`).  ``None``: no filling.
     """
     from gaitscope.gait.cycles import segment_cycles
     from gaitscope.gait.events import ZeniEvents, match_events
@@ -200,6 +208,14 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     stand_in = False
     if not _has_pig_markers(trial):
         trial, stand_in = _stand_in_feet(z_up(canonical_joints(trial)))
+    filled: dict[str, int] = {}
+    if max_gap_s:
+        from gaitscope.filters import fill_gaps
+
+        gap = fill_gaps(trial.motion, max_gap_s=max_gap_s)
+        trial = trial.replace(motion=gap.data)
+        filled = {n: int(k) for n, k in zip(trial.motion.names,
+                                            gap.filled.any(axis=-1).sum(axis=0), strict=True)}
     if cutoff_hz:
         from gaitscope.filters import butterworth
 
@@ -221,7 +237,7 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     else:
         raise InvalidInput("the trial holds no events; let gaitscope detect them",
                            source="analyze", field="events")
-    out = Analysis(trial.replace(angles=angles, events=events), model)
+    out = Analysis(trial.replace(angles=angles, events=events), model, gaps_filled=filled)
     m = trial.motion
     if detect_events and recorded is not None and len(recorded.select(kind="heel_strike")):
         match = match_events(events, recorded, start_s=m.t0_s, end_s=m.t0_s + m.duration_s)
@@ -299,6 +315,7 @@ def write_analysis(result: Analysis, out_dir: str | os.PathLike[str]) -> list[Pa
         "bone_lengths_m": result.bone_lengths_m,
         "event_check": result.event_check,
         "n_cycles": {s: int(c.shape[0]) for s, (c, _) in result.cycles.items()},
+        "gaps_filled": result.gaps_filled,
     }
     _atomic_text(out / "parameters.json", json.dumps(summary, indent=1, default=float))
     buf = _stdio.StringIO()

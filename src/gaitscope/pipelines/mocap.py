@@ -115,7 +115,8 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
               cutoff_hz: float | None = 6.0, analyze: bool = True,
               max_reprojection_px: float | None = 3.0, subject: Subject | None = None,
               static: Trial | None = None, measurements: dict[str, float] | None = None,
-              max_level_sd_deg: float = 0.3, source: str = "tracks") -> MocapResult:
+              max_level_sd_deg: float = 0.3, source: str = "tracks",
+              max_gap_s: float | None = 0.1) -> MocapResult:
     """Reconstruct a trial from 2D tracks and analyse it.
 
     Parameters
@@ -134,6 +135,9 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
         to ``max_level_sd_deg`` (one SD) or better.
     cutoff_hz
         Low-pass of the trajectories before the analysis (zero-lag Butterworth).
+    max_gap_s
+        Fill occlusion gaps up to this long before the analysis (cubic spline; the
+        frames filled per point are reported); ``None``: no filling.
     analyze
         Run the analysis core on the trial.
     max_reprojection_px
@@ -191,7 +195,7 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
 
         trial = result.trial if subject is None else result.trial.replace(subject=subject)
         analysis = analyze_trial(trial, static, cutoff_hz=cutoff_hz,
-                                 measurements=measurements)
+                                 measurements=measurements, max_gap_s=max_gap_s)
     seen = np.isfinite(motion.positions).all(axis=-1)
     rep = result.reprojection_px[np.isfinite(result.reprojection_px)]
     quality = {

@@ -156,7 +156,7 @@ def _check_list(doc: dict, key: str, path: Path, length: int | None = None) -> N
 
 def _analysis(path: Path) -> dict[str, Any]:
     doc = _json(path, ("parameters",))
-    for key in ("parameters", "gps_deg", "event_check"):
+    for key in ("parameters", "gps_deg", "event_check", "gaps_filled"):
         _check_numbers(doc, key, path)
     gvs = doc.get("gvs_deg") or {}
     if not isinstance(gvs, dict):

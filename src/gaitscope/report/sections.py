@@ -125,7 +125,8 @@ def point_rows(data: ReportData) -> list[dict[str, Any]]:
     reported = (data.reconstruction or {}).get("coverage_pct") or \
         (data.quality or {}).get("coverage_pct") or {}
     depth = (data.quality or {}).get("depth_valid_pct") or {}
-    filled = (data.quality or {}).get("gaps_filled") or {}
+    filled = (data.quality or {}).get("gaps_filled") or \
+        (data.analysis or {}).get("gaps_filled") or {}
     names += [n for n in (*reported, *depth) if n not in names]
     return [{"name": n, "coverage": fmt(reported.get(n, coverage.get(n)), 1),
              "gaps": gaps.get(n), "longest": longest.get(n),
