@@ -45,6 +45,16 @@ def test_calibrate_then_mocap(scene_dir, tmp_path, capsys):
     np.testing.assert_allclose(np.array(quality["offsets_ms"]) / 1000,
                                offsets - offsets[0], atol=2e-3)
     assert (tmp_path / "mocap" / "angles.mot").exists()
+    # the calibration's own checks travel with the capture, into its report
+    cal = quality["calibration"]
+    assert cal["report"] == "rig_report.json"
+    assert cal["extrinsic_rms_px"] == pytest.approx(report["extrinsic"]["rms_px"])
+    assert set(cal["intrinsic_rms_px"]) == set(report["cameras"])
+    from gaitscope.report.data import load_result
+    from gaitscope.report.sections import quality_facts
+
+    facts = dict(quality_facts(load_result(tmp_path / "mocap")))
+    assert facts["extrinsic reprojection RMS (px)"] == f"{report['extrinsic']['rms_px']:.3f}"
 
 
 def test_calibrate_errors_are_one_line(scene_dir, tmp_path, capsys):

@@ -349,6 +349,11 @@ def mocap(
         result = run_mocap(kp, rig, drop=drop_kp, offsets_s=offsets, subject=subj,
                            measurements=_measurements(measure or []) or None,
                            cutoff_hz=cutoff_hz, source=source)
+        from gaitscope.pipelines.calibrate import calibration_brief
+
+        brief = calibration_brief(calibration)
+        if brief is not None:
+            result.quality["calibration"] = brief
         files = write_mocap(result, out)
     q = result.quality
     console.print(f"{len(rig)} cameras, offsets "

@@ -153,3 +153,13 @@ def test_mocap_of_several_people_with_unsynchronised_cameras():
         assert errs[best] < 0.10
         found.add(best)
     assert found == {0, 1, 2}
+
+
+def test_calibration_brief_absent_or_corrupt(tmp_path):
+    from gaitscope.errors import InvalidInput
+    from gaitscope.pipelines.calibrate import calibration_brief
+
+    assert calibration_brief(tmp_path / "rig.toml") is None
+    (tmp_path / "rig_report.json").write_text('{"cameras": {"cam0": {"rms": 1}}}')
+    with pytest.raises(InvalidInput, match="rig_report.json"):
+        calibration_brief(tmp_path / "rig.toml")

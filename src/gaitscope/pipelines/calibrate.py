@@ -324,6 +324,38 @@ def calibration_summary(result: RigCalibration) -> dict[str, object]:
     return out
 
 
+def calibration_brief(toml_path: str | os.PathLike[str]) -> dict[str, object] | None:
+    """The checks of the report written beside a calibration TOML by
+    :func:`write_calibration` (``<name>_report.json``), compact for a capture's own
+    report: per camera the intrinsic RMS and views used, the extrinsic RMS, the rod's
+    scale ratio and residual, the world frame and the warnings.  ``None`` when there is
+    no such report (a calibration from elsewhere); a corrupt one raises
+    :class:`~gaitscope.errors.InvalidInput` naming it."""
+    path = Path(toml_path)
+    path = path.with_name(path.stem + "_report.json")
+    if not path.is_file():
+        return None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        cams = doc["cameras"]
+        brief: dict[str, object] = {
+            "report": path.name,
+            "intrinsic_rms_px": {n: float(c["rms_px"]) for n, c in cams.items()},
+            "views_used": {n: int(c["views_used"]) for n, c in cams.items()},
+            "world_frame": str(doc.get("world_frame", "")),
+            "warnings": [str(w) for w in doc.get("warnings", [])],
+        }
+        if doc.get("extrinsic"):
+            brief["extrinsic_rms_px"] = float(doc["extrinsic"]["rms_px"])
+        if doc.get("rod"):
+            brief["rod_scale_ratio"] = float(doc["rod"]["scale_ratio"])
+            brief["rod_residual_rms_mm"] = float(doc["rod"]["residual_rms_mm"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InvalidInput(f"not a gaitscope calibration report ({exc})", source=path,
+                           field="cameras") from None
+    return brief
+
+
 def write_calibration(result: RigCalibration, toml_path: str | os.PathLike[str],
                       report_path: str | os.PathLike[str] | None = None) -> list[Path]:
     """Write the rig as calibration TOML and the report as JSON; returns the files."""

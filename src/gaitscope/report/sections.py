@@ -174,6 +174,16 @@ def quality_facts(data: ReportData) -> list[tuple[str, str | None]]:
                  ("gravity direction SD (°)", fmt(r.get("gravity_direction_sd_deg"), 2)),
                  ("world levelled by (°)", fmt(r.get("levelled_by_deg"), 2)),
                  ("clock shift (s)", fmt(r.get("clock_shift_s"), 3))]
+        cal = r.get("calibration")
+        if isinstance(cal, dict):
+            rms = cal.get("intrinsic_rms_px") or {}
+            rows += [("calibration", str(cal.get("report", "")) or None),
+                     ("intrinsic reprojection RMS (px)",
+                      ", ".join(f"{k} {fmt(v, 3)}" for k, v in rms.items()) or None),
+                     ("extrinsic reprojection RMS (px)", fmt(cal.get("extrinsic_rms_px"), 3)),
+                     ("rod length / board scale", fmt(cal.get("rod_scale_ratio"), 5)),
+                     ("rod residual RMS (mm)", fmt(cal.get("rod_residual_rms_mm"), 2)),
+                     ("world frame", str(cal.get("world_frame")) or None)]
     g = data.rgbd
     if g is not None:
         rows += [("RGB-D frames", str(g.get("frames"))),
@@ -203,7 +213,8 @@ def warnings_of(data: ReportData, points: list[dict[str, Any]],
     """The pipelines' notes, and checks of the results: low coverage, too few cycles,
     missed or false events."""
     out: list[str] = []
-    for doc in (data.rgbd, data.quality, data.bones):
+    cal = (data.reconstruction or {}).get("calibration")
+    for doc in (data.rgbd, data.quality, data.bones, cal if isinstance(cal, dict) else None):
         for key in ("notes", "warnings"):
             notes = (doc or {}).get(key) or []
             notes = notes if isinstance(notes, list) else [notes]
