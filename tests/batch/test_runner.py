@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gaitscope import io
@@ -138,10 +139,18 @@ def test_twin_jobs_generate_the_cohort_on_the_workers(tmp_path, cluster_client):
 
     rows = {r["trial_id"]: r for r in read_cohort_csv(tmp_path / "dist" / "cohort.csv")}
     for job in (jobs[0], jobs[-1]):
-        direct = analyze_trial(_twin_trial(dict(job.twin)))
+        walk, static = _twin_trial(dict(job.twin))
+        direct = analyze_trial(walk, static)
         assert rows[job.trial_id]["speed_m_s"] == direct.parameters.speed_m_s
+        assert rows[job.trial_id]["gps_deg_L"] == direct.gps["L"][0]
         assert rows[job.trial_id]["condition"] == job.twin["pattern"]
+        # turned to walk along +x, with its static trial: Plug-in Gait's pelvis rotation
+        # then follows the twin's own (the cohort walks its room diagonally)
+        d = walk.angles["pelvis_rotation_l"] - direct.trial.angles["pelvis_rotation_l"]
+        assert abs(np.nanmean(d)) < 2.0                      # degrees
     assert all(0.5 < r["speed_m_s"] < 2.0 for r in rows.values())   # adult speeds, m/s
+    normal = [r for r in rows.values() if r["condition"] == "normal"]
+    assert all(r["gps_deg_L"] < 6.0 for r in normal)     # measured 1.8–4.0° (normal twins)
     assert len(run_batch(jobs, tmp_path / "dist", serial=True).skipped) == 6
     assert job_hash(twin_jobs(3, seed=5)[0]) != job_hash(twin_jobs(3, seed=4)[0])
 

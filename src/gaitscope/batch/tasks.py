@@ -112,12 +112,26 @@ def analysis_row(analysis: Any) -> tuple[dict[str, Any], list[str]]:
 
 
 def _twin_trial(twin: dict[str, Any]):
+    """The twin job's walk and the subject's static trial.
+
+    The cohort walks seed 001's room diagonally; the lab is turned about the vertical
+    so the walk runs along +x, as in a gait lab (Plug-in Gait measures pelvis rotation
+    and foot progression from the lab axis nearest the walk, so a diagonal walk would
+    put its heading into both)."""
     from gaitscope.sim.cohort import cohort
+    from gaitscope.sim.subject_walk import static_trial
 
     for item in cohort(1, twin["patterns"], twin["repeats"],
                        seed=[twin["seed"], twin["subject"]]):   # type: ignore[arg-type]
         if item.pattern == twin["pattern"] and item.repeat == twin["repeat"]:
-            return item.trial
+            m = item.trial.motion
+            pelvis = m.positions[:, m.index("mid_hip"), :2]
+            ok = np.isfinite(pelvis).all(axis=1)
+            d = pelvis[ok][-1] - pelvis[ok][0]
+            c, s = np.cos(-np.arctan2(d[1], d[0])), np.sin(-np.arctan2(d[1], d[0]))
+            R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            trial = item.trial.replace(motion=m.transform(R, np.zeros(3)))
+            return trial, static_trial(item.body, rate_hz=m.rate_hz)
     raise InvalidInput("the twin cohort has no such trial", source="batch.twin",
                        field="pattern")                     # pragma: no cover
 
@@ -137,9 +151,11 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
     if job.pipeline == "analyze":
         from gaitscope.pipelines.analyze import analyze_trial, write_analysis
 
-        trial = (_twin_trial(dict(job.twin)) if job.twin is not None
-                 else io.read_trial(inp["trial"]))
-        static = io.read_trial(inp["static"]) if "static" in inp else None
+        if job.twin is not None:
+            trial, static = _twin_trial(dict(job.twin))
+        else:
+            trial = io.read_trial(inp["trial"])
+            static = io.read_trial(inp["static"]) if "static" in inp else None
         result = analyze_trial(trial, static, flat_foot=o["flat_foot"],
                                marker_diameter_m=o["marker_diameter_m"],
                                cutoff_hz=o["cutoff_hz"], detect_events=o["detect_events"])

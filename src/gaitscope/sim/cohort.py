@@ -16,7 +16,7 @@ import numpy as np
 
 from gaitscope.data import Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.sim.anthropometry import random_body
+from gaitscope.sim.anthropometry import Body, random_body
 from gaitscope.sim.patterns import PATTERNS, random_style
 from gaitscope.sim.subject_walk import simulate_walk
 
@@ -28,12 +28,14 @@ AREA_M = (3.0, 2.0)
 
 @dataclass(frozen=True)
 class CohortTrial:
-    """One trial of the cohort with its design coordinates."""
+    """One trial of the cohort with its design coordinates, and the subject's body
+    (for its static trial, :func:`~gaitscope.sim.subject_walk.static_trial`)."""
 
     subject: int
     pattern: str
     repeat: int
     trial: Trial
+    body: Body | None = None
 
 
 def cohort(n_subjects: int = 16, patterns: Sequence[str] = PATTERNS, repeats: int = 8, *,
@@ -80,4 +82,4 @@ def cohort(n_subjects: int = 16, patterns: Sequence[str] = PATTERNS, repeats: in
                                       heading_rad=heading, start_xy=tuple(start),
                                       start_phase=float(rng.uniform()), rng=rng)
                 trial = trial.replace(meta={**trial.meta, "subject_index": s, "repeat": r})
-                yield CohortTrial(s, pattern, r, trial)
+                yield CohortTrial(s, pattern, r, trial, body)
