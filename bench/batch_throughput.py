@@ -45,7 +45,7 @@ def plain(jobs, out: Path) -> float:
 
     t0 = time.perf_counter()
     for job in jobs:
-        write_analysis(analyze_trial(_twin_trial(dict(job.twin))), out / job.trial_id)
+        write_analysis(analyze_trial(*_twin_trial(dict(job.twin))), out / job.trial_id)
     return time.perf_counter() - t0
 
 
