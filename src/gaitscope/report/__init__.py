@@ -9,7 +9,8 @@ kinematic curves over the gait cycle against the normal band; spatiotemporal
 parameters with normal ranges; the Gait Profile Score with the Movement Analysis
 Profile; bone lengths and a skeleton figure (walkway, seed 000); the canonical paths
 of subject and camera and the classification (RGB-D, seed 001); a 3D stick-figure
-strip.  :func:`write_pdf` writes the same figures to a PDF.
+strip.  :func:`write_pdf` writes the same figures to a PDF.  A batch's output folder
+(``cohort.csv``) gives the cohort report instead (:mod:`gaitscope.report.cohort`).
 """
 
 from gaitscope.report.data import ReportData, find_trials, load_result

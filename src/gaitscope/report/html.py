@@ -176,7 +176,9 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
     ----------
     result_dir
         One trial's result folder, a session folder (sub-folders of results), or a
-        list of either: one section per trial.
+        list of either: one section per trial.  A batch's output folder (it holds
+        ``cohort.csv``) gives the cohort report instead
+        (:mod:`gaitscope.report.cohort`).
     model
         A model file from ``gaitscope classify train``: classify each trial.
     title
@@ -188,7 +190,14 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
         Naming the file and field of a corrupt result file, or the folder holding none.
     """
     from gaitscope.gait.normative import default_normative
+    from gaitscope.report.cohort import cohort_context, is_cohort_dir
 
+    if isinstance(result_dir, str | os.PathLike) and is_cohort_dir(result_dir):
+        c = cohort_context(result_dir)                    # a batch's output: one summary
+        return _environment().get_template("cohort.html").render(
+            title=title or f"Cohort report — {Path(result_dir).resolve().name}", c=c,
+            version=_version(),
+            generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"))
     dirs = _dirs(result_dir)
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
     trials = [trial_context(load_result(d), f"t{k + 1}", model=model, band=band)
@@ -266,8 +275,19 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
 
     from gaitscope.gait.normative import default_normative
     from gaitscope.io._common import atomic_path
+    from gaitscope.report.cohort import COHORT_FILE, cohort_figure, is_cohort_dir
 
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
+    if isinstance(result_dir, str | os.PathLike) and is_cohort_dir(result_dir):
+        from gaitscope.batch.table import read_cohort_csv
+
+        rows = read_cohort_csv(Path(result_dir) / COHORT_FILE)
+        fig = cohort_figure(rows, sorted({str(r.get("condition") or "—") for r in rows}))
+        path = _output(out)
+        with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
+            if fig is not None:
+                pdf.savefig(fig)
+        return path
     path = _output(out)
     with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
         for d in _dirs(result_dir):
