@@ -14,7 +14,7 @@ Nothing here imports Dask or pyarrow (the ``[dist]`` extra) until it is used.
 
 from __future__ import annotations
 
-import importlib
+from gaitscope._lazy import lazy_exports
 
 _EXPORTS = {
     "TrialJob": "gaitscope.batch.jobs",
@@ -36,14 +36,4 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'gaitscope.batch' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)

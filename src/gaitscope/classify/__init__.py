@@ -15,7 +15,7 @@ command line does to register ``gaitscope classify``) does not import scikit-lea
 
 from __future__ import annotations
 
-import importlib
+from gaitscope._lazy import lazy_exports
 
 _EXPORTS = {
     "AngleHistogram": "gaitscope.classify.features",
@@ -56,14 +56,4 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'gaitscope.classify' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
