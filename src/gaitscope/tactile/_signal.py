@@ -1,11 +1,27 @@
-"""1-D signal helpers shared by the temporal fusion and the stance detection."""
+"""Helpers shared by the temporal fusion and the stance detection: one camera's pixel
+tracks, and 1-D signal conditioning."""
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.signal import butter, filtfilt
 
-__all__ = ["bridge_gaps", "lowpass"]
+from gaitscope.data import Keypoints2D
+from gaitscope.errors import InvalidInput
+
+__all__ = ["bridge_gaps", "camera_xy", "lowpass"]
+
+
+def camera_xy(keypoints: Keypoints2D, camera: int, source: str) -> np.ndarray:
+    """``(frames, points, 2)`` pixels of one camera of ``keypoints``, checked (errors
+    name ``source``)."""
+    if not isinstance(keypoints, Keypoints2D):
+        raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
+                           source=source, field="keypoints")
+    if not 0 <= camera < keypoints.n_cameras:
+        raise InvalidInput(f"no camera {camera} of {keypoints.n_cameras}", source=source,
+                           field="camera")
+    return keypoints.xy[camera]
 
 
 def bridge_gaps(d: np.ndarray, max_gap: int) -> np.ndarray:

@@ -42,7 +42,7 @@ import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.tactile._signal import bridge_gaps, lowpass
+from gaitscope.tactile._signal import bridge_gaps, camera_xy, lowpass
 
 __all__ = ["refine_offset", "stance_intervals"]
 
@@ -78,12 +78,7 @@ def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe
         then time; intervals touching the ends of the recording are left out.  Empty
         for fewer than 3 frames.
     """
-    if not isinstance(keypoints, Keypoints2D):
-        raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
-                           source=_SOURCE, field="keypoints")
-    if not 0 <= camera < keypoints.n_cameras:
-        raise InvalidInput(f"no camera {camera} of {keypoints.n_cameras}", source=_SOURCE,
-                           field="camera")
+    xy = camera_xy(keypoints, camera, _SOURCE)
     rate = keypoints.rate_hz
     if cutoff_hz is not None and not 0 < cutoff_hz < rate / 2:
         raise InvalidInput(f"need 0 < cutoff_hz < rate_hz / 2 = {rate / 2:g}, got "
@@ -91,7 +86,6 @@ def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe
     if not 0 < speed_fraction < 1:
         raise InvalidInput(f"expected 0 < speed_fraction < 1, got {speed_fraction!r}",
                            source=_SOURCE, field="speed_fraction")
-    xy = keypoints.xy[camera]
     out: list[tuple[str, float, float]] = []
     if len(xy) < 3:
         return out

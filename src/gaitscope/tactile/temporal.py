@@ -67,8 +67,7 @@ from scipy.signal import find_peaks
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.tactile._signal import bridge_gaps as _bridge
-from gaitscope.tactile._signal import lowpass as _lowpass
+from gaitscope.tactile._signal import bridge_gaps, camera_xy, lowpass
 from gaitscope.tactile.stance import refine_offset
 
 __all__ = ["TemporalFusion", "feet_distance_px", "widest_feet_frames", "matching_cost"]
@@ -101,13 +100,7 @@ def feet_distance_px(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe
         ``(min, max)`` of the heel–toe segment of the front and the rear foot; NaN
         where a point is missing.
     """
-    if not isinstance(keypoints, Keypoints2D):
-        raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
-                           source=_SOURCE, field="keypoints")
-    if not 0 <= camera < keypoints.n_cameras:
-        raise InvalidInput(f"no camera {camera} of {keypoints.n_cameras}", source=_SOURCE,
-                           field="camera")
-    xy = keypoints.xy[camera]
+    xy = camera_xy(keypoints, camera, _SOURCE)
     toes = np.stack([xy[:, keypoints.index(f"{toe}_{s}")] for s in "lr"], axis=1)
     heels = np.stack([xy[:, keypoints.index(f"{heel}_{s}")] for s in "lr"], axis=1)
     if direction is None:
@@ -151,12 +144,12 @@ def widest_feet_frames(distance_px: np.ndarray, *, rate_hz: float | None = None,
     if d.ndim != 1:
         raise InvalidInput(f"expected (frames,), got shape {d.shape}", source=_SOURCE,
                            field="distance_px")
-    d = _bridge(d, max_gap_frames)
+    d = bridge_gaps(d, max_gap_frames)
     if cutoff_hz is not None:
         if rate_hz is None or not 0 < cutoff_hz < rate_hz / 2:
             raise InvalidInput(f"need 0 < cutoff_hz < rate_hz / 2, got {cutoff_hz!r}, "
                                f"{rate_hz!r}", source=_SOURCE, field="cutoff_hz")
-        d = _lowpass(d, cutoff_hz / (rate_hz / 2))
+        d = lowpass(d, cutoff_hz / (rate_hz / 2))
     diff = np.diff(d)                         # D_k at index k − 1, time k − ½
     a, b = diff[:-1], diff[1:]
     k = np.flatnonzero((a > 0) & (b <= 0))    # D_{k+1} > 0 ≥ D_{k+2}: peak at frame k + 1
