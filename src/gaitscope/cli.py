@@ -315,7 +315,8 @@ def mocap(
         raise InvalidInput(f"holds a {type(rig).__name__}, not a calibration",
                            source=calibration, field="calibration")
     if people:
-        _mocap_people(rig, keypoints or [], rate_hz, drop, offsets_ms, cutoff_hz, out)
+        _mocap_people(rig, keypoints or [], rate_hz, drop, offsets_ms, cutoff_hz, out,
+                      calibration)
         return
     if tracks is not None:
         source = str(tracks)
@@ -349,12 +350,7 @@ def mocap(
         result = run_mocap(kp, rig, drop=drop_kp, offsets_s=offsets, subject=subj,
                            measurements=_measurements(measure or []) or None,
                            cutoff_hz=cutoff_hz, source=source)
-        from gaitscope.pipelines.calibrate import calibration_brief
-
-        brief = calibration_brief(calibration)
-        if brief is not None:
-            result.quality["calibration"] = brief
-        files = write_mocap(result, out)
+        files = write_mocap(result, out, calibration=calibration)
     q = result.quality
     console.print(f"{len(rig)} cameras, offsets "
                   + ", ".join(f"{v:.1f}" for v in q["offsets_ms"]) + " ms; reprojection "
@@ -374,7 +370,8 @@ def mocap(
 
 
 def _mocap_people(rig, keypoints: list[Path], rate_hz: float | None, drop: Path | None,
-                  offsets_ms: str | None, cutoff_hz: float, out: Path) -> None:
+                  offsets_ms: str | None, cutoff_hz: float, out: Path,
+                  calibration: Path) -> None:
     """``gaitscope mocap --people``: every person of OpenPose folders."""
     from gaitscope import io
     from gaitscope.errors import InvalidInput
@@ -396,7 +393,8 @@ def _mocap_people(rig, keypoints: list[Path], rate_hz: float | None, drop: Path 
         detections, names = read_openpose_people(keypoints)
         results = run_mocap_people(detections, names, rig, rate_hz=rate_hz, offsets_s=offsets,
                                    cutoff_hz=cutoff_hz)
-        written = [write_mocap(r, out / f"person_{k + 1}") for k, r in enumerate(results)]
+        written = [write_mocap(r, out / f"person_{k + 1}", calibration=calibration)
+                   for k, r in enumerate(results)]
     console.print(f"{len(results)} people found in {len(rig)} cameras")
     for k, (r, files) in enumerate(zip(results, written, strict=True)):
         p = r.analysis.parameters

@@ -170,7 +170,7 @@ def run_pipeline(job: TrialJob, out_dir: str | os.PathLike[str]) -> dict[str, An
         result = run_mocap(io.read(inp["tracks"]), rig, drop=drop, cutoff_hz=o["cutoff_hz"],
                            level=o["level"], max_reprojection_px=o["max_reprojection_px"],
                            source=inp["tracks"])
-        write_mocap(result, out_dir)
+        write_mocap(result, out_dir, calibration=inp["calibration"])
         row, flags = analysis_row(result.analysis)
         q = result.quality
         cov = list(q["coverage_pct"].values())

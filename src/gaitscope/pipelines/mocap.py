@@ -214,10 +214,16 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
     return MocapResult(result, analysis, gravity, tilt, quality)
 
 
-def write_mocap(result: MocapResult, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the 3D trial (C3D, TRC), the reconstruction report and the analysis."""
+def write_mocap(result: MocapResult, out_dir: str | os.PathLike[str], *,
+                calibration: str | os.PathLike[str] | None = None) -> list[Path]:
+    """Write the 3D trial (C3D, TRC), the reconstruction report and the analysis.
+
+    ``calibration``: the rig's calibration TOML; the checks of the report written
+    beside it by ``gaitscope calibrate`` go into ``reconstruction.json`` as
+    ``calibration`` (:func:`~gaitscope.pipelines.calibrate.calibration_brief`)."""
     from gaitscope import io
     from gaitscope.io._common import atomic_path
+    from gaitscope.pipelines.calibrate import calibration_brief
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -226,8 +232,12 @@ def write_mocap(result: MocapResult, out_dir: str | os.PathLike[str]) -> list[Pa
     for name, obj in (("trial.c3d", trial), ("trial.trc", trial.motion)):
         io.write(out / name, obj)
         files.append(out / name)
+    doc = dict(result.quality)
+    brief = calibration_brief(calibration) if calibration is not None else None
+    if brief is not None:
+        doc["calibration"] = brief
     with atomic_path(out / "reconstruction.json") as tmp:
-        Path(tmp).write_text(json.dumps(result.quality, indent=1))
+        Path(tmp).write_text(json.dumps(doc, indent=1))
     files.append(out / "reconstruction.json")
     if result.analysis is not None:
         from gaitscope.pipelines.analyze import write_analysis
