@@ -118,6 +118,8 @@ def _twin_trial(twin: dict[str, Any]):
     so the walk runs along +x, as in a gait lab (Plug-in Gait measures pelvis rotation
     and foot progression from the lab axis nearest the walk, so a diagonal walk would
     put its heading into both)."""
+    from scipy.spatial.transform import Rotation
+
     from gaitscope.sim.cohort import cohort
     from gaitscope.sim.subject_walk import static_trial
 
@@ -128,8 +130,7 @@ def _twin_trial(twin: dict[str, Any]):
             pelvis = m.positions[:, m.index("mid_hip"), :2]
             ok = np.isfinite(pelvis).all(axis=1)
             d = pelvis[ok][-1] - pelvis[ok][0]
-            c, s = np.cos(-np.arctan2(d[1], d[0])), np.sin(-np.arctan2(d[1], d[0]))
-            R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            R = Rotation.from_euler("z", -np.arctan2(d[1], d[0])).as_matrix()
             trial = item.trial.replace(motion=m.transform(R, np.zeros(3)))
             return trial, static_trial(item.body, rate_hz=m.rate_hz)
     raise InvalidInput("the twin cohort has no such trial", source="batch.twin",

@@ -25,7 +25,7 @@ from matplotlib.figure import Figure
 from gaitscope.errors import InvalidInput
 from gaitscope.report.sections import fmt
 
-__all__ = ["COHORT_FILE", "is_cohort_dir", "cohort_context", "cohort_figure"]
+__all__ = ["COHORT_FILE", "is_cohort_dir", "conditions_of", "cohort_context", "cohort_figure"]
 
 COHORT_FILE = "cohort.csv"
 
@@ -42,6 +42,15 @@ MEASURES: tuple[tuple[str, str, str, int, tuple[str, ...]], ...] = (
 def is_cohort_dir(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` is a batch output folder (it holds ``cohort.csv``)."""
     return (Path(path) / COHORT_FILE).is_file()
+
+
+def conditions_of(rows: list[dict[str, Any]]) -> list[str]:
+    """The cohort's conditions, sorted ("—" for a trial without one)."""
+    return sorted({_condition(r) for r in rows})
+
+
+def _condition(row: dict[str, Any]) -> str:
+    return str(row.get("condition") or "—")
 
 
 def _trial_value(row: dict[str, Any], columns: tuple[str, ...]) -> float:
@@ -74,7 +83,7 @@ def cohort_figure(rows: list[dict[str, Any]], conditions: list[str]) -> Figure |
     fig = Figure(figsize=(3.2 * len(panels), 3.4), layout="constrained")
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (label, unit, cols) in zip(axes, panels, strict=True):
-        data = [[v for r in rows if r.get("condition") == c
+        data = [[v for r in rows if _condition(r) == c
                  if np.isfinite(v := _trial_value(r, cols))] for c in conditions]
         keep = [k for k, d in enumerate(data) if d]
         ax.boxplot([data[k] for k in keep], tick_labels=[conditions[k] for k in keep])
@@ -106,10 +115,10 @@ def cohort_context(folder: str | os.PathLike[str]) -> dict[str, Any]:
             raise InvalidInput(f"line {k} has no trial_id", source=root / COHORT_FILE,
                                field="trial_id")
     failures = _failures(root / "failures.csv")
-    conditions = sorted({str(r.get("condition") or "—") for r in rows})
+    conditions = conditions_of(rows)
     summary = []
     for c in conditions:
-        group = [r for r in rows if str(r.get("condition") or "—") == c]
+        group = [r for r in rows if _condition(r) == c]
         cells = []
         for _key, label, unit, dec, cols in MEASURES:
             v = np.array([_trial_value(r, cols) for r in group])

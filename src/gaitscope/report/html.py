@@ -275,14 +275,14 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
 
     from gaitscope.gait.normative import default_normative
     from gaitscope.io._common import atomic_path
-    from gaitscope.report.cohort import COHORT_FILE, cohort_figure, is_cohort_dir
+    from gaitscope.report.cohort import COHORT_FILE, cohort_figure, conditions_of, is_cohort_dir
 
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
     if isinstance(result_dir, str | os.PathLike) and is_cohort_dir(result_dir):
         from gaitscope.batch.table import read_cohort_csv
 
         rows = read_cohort_csv(Path(result_dir) / COHORT_FILE)
-        fig = cohort_figure(rows, sorted({str(r.get("condition") or "—") for r in rows}))
+        fig = cohort_figure(rows, conditions_of(rows))
         path = _output(out)
         with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
             if fig is not None:
