@@ -6,7 +6,13 @@ construction and raises :class:`gaitscope.errors.InvalidInput` naming the field.
 
 from gaitscope.data.analog import Analog
 from gaitscope.data.angles import Angles
-from gaitscope.data.camera import Camera, CameraRig, matrix_to_rodrigues, rodrigues_to_matrix
+from gaitscope.data.camera import (
+    Camera,
+    CameraRig,
+    PoseSequence,
+    matrix_to_rodrigues,
+    rodrigues_to_matrix,
+)
 from gaitscope.data.events import EVENT_KINDS, SIDES, Events
 from gaitscope.data.keypoints import Keypoints2D
 from gaitscope.data.motion import Motion
@@ -16,6 +22,6 @@ from gaitscope.data.trial import Trial
 
 __all__ = [
     "Analog", "Angles", "Camera", "CameraRig", "EVENT_KINDS", "Events", "Keypoints2D",
-    "Motion", "Pressure", "SIDES", "SUBJECT_PARAMETERS", "Subject", "Trial",
+    "Motion", "PoseSequence", "Pressure", "SIDES", "SUBJECT_PARAMETERS", "Subject", "Trial",
     "matrix_to_rodrigues", "rodrigues_to_matrix",
 ]

@@ -10,7 +10,7 @@ import numpy as np
 from gaitscope.data._validate import frozen_array, names_tuple, set_frozen
 from gaitscope.errors import InvalidInput
 
-__all__ = ["Camera", "CameraRig", "rodrigues_to_matrix", "matrix_to_rodrigues"]
+__all__ = ["Camera", "CameraRig", "PoseSequence", "rodrigues_to_matrix", "matrix_to_rodrigues"]
 
 
 def rodrigues_to_matrix(rvec: np.ndarray) -> np.ndarray:
@@ -39,6 +39,24 @@ def matrix_to_rodrigues(R: np.ndarray) -> np.ndarray:
 
     rvec, _ = cv2.Rodrigues(R)
     return rvec.reshape(3)
+
+
+class PoseSequence:
+    """What every per-frame pose sequence derives from its world → camera ``R (F, 3, 3)``
+    and ``t (F, 3)`` (a camera path of the twin, a localized trajectory)."""
+
+    R: np.ndarray
+    t: np.ndarray
+
+    @property
+    def R_cw(self) -> np.ndarray:
+        """Rotations camera → world ``(frames, 3, 3)`` (the transposes of ``R``)."""
+        return np.swapaxes(self.R, 1, 2)
+
+    @property
+    def centers_m(self) -> np.ndarray:
+        """Optical centres in the world ``(frames, 3)``: ``−Rᵀ t``."""
+        return -np.einsum("fji,fj->fi", self.R, self.t)
 
 
 @dataclass(frozen=True, eq=False)

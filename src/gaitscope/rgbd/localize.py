@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from gaitscope.data import Camera
+from gaitscope.data import Camera, PoseSequence
 from gaitscope.errors import InvalidInput
 from gaitscope.rgbd._features import (
     OrbParams,
@@ -115,7 +115,7 @@ class CameraPose(NamedTuple):
 
 
 @dataclass(frozen=True, eq=False)
-class Trajectory:
+class Trajectory(PoseSequence):
     """Per-frame poses: ``R (F, 3, 3)``, ``t (F, 3)`` world → camera, NaN where lost;
     ``n_inliers (F,)`` (0: lost), ``error_px (F,)`` RMS inlier reprojection error and
     ``mode (F,)`` (``"relocalized"``, ``"tracked"`` or ``"lost"``)."""
@@ -129,15 +129,7 @@ class Trajectory:
     def __len__(self) -> int:
         return len(self.R)
 
-    @property
-    def R_cw(self) -> np.ndarray:
-        """Camera → world rotations ``(F, 3, 3)``."""
-        return np.swapaxes(self.R, 1, 2)
 
-    @property
-    def centers_m(self) -> np.ndarray:
-        """Optical centres in the world ``(F, 3)``."""
-        return -np.einsum("fji,fj->fi", self.R, self.t)
 
 
 _LOST = "lost"

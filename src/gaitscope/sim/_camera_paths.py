@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-from gaitscope.data import Camera, Motion
+from gaitscope.data import Camera, Motion, PoseSequence
 from gaitscope.data._validate import finite, frozen_array, positive_finite, set_frozen
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._room import Room
@@ -31,7 +31,7 @@ __all__ = ["CameraPath", "look_at", "static_camera", "robot_camera", "as_path"]
 
 
 @dataclass(frozen=True, eq=False)
-class CameraPath:
+class CameraPath(PoseSequence):
     """Camera poses over time.
 
     Parameters
@@ -80,15 +80,7 @@ class CameraPath:
         """Pose times ``(frames,)``, seconds."""
         return self.t0_s + np.arange(len(self)) / self.rate_hz
 
-    @property
-    def R_cw(self) -> np.ndarray:
-        """Rotations camera → world ``(frames, 3, 3)`` (the transposes of ``R``)."""
-        return np.swapaxes(self.R, 1, 2)
 
-    @property
-    def centers_m(self) -> np.ndarray:
-        """Optical centres in the world ``(frames, 3)``: ``−Rᵀ t``, the camera → world shift."""
-        return -np.einsum("fji,fj->fi", self.R, self.t)
 
     def pose(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """``(R (3, 3), t (3,))`` of frame ``i``."""
