@@ -30,6 +30,19 @@ def read_text(path: str | os.PathLike[str]) -> str:
         return data.decode("latin-1")
 
 
+def finite_number(text: str, field: str, *, shown: str | None = None) -> float:
+    """``text`` as a finite float; otherwise InvalidInput naming ``field`` and showing
+    ``shown`` (default: ``text``, cut to 40 characters)."""
+    shown = text[:40] if shown is None else shown
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidInput(f"expected a number, got {shown!r}", field=field) from None
+    if not math.isfinite(value):
+        raise InvalidInput(f"must be finite, got {shown!r}", field=field)
+    return value
+
+
 def text_lines(text: str) -> list[str]:
     """Lines of ``text``, split at ``\\n``, ``\\r\\n`` or ``\\r`` only; at least one."""
     return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")

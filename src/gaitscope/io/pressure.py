@@ -51,6 +51,7 @@ import numpy as np
 from gaitscope.data import Pressure
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import atomic_path, existing_file, length_scale, reading
+from gaitscope.io._text import finite_number
 
 __all__ = ["read_pressure_ascii", "read_pressure_header", "write_pressure_ascii",
            "PRESSURE_UNITS_KPA"]
@@ -242,13 +243,7 @@ def _parse_header(lines: list[str]) -> dict[str, str]:
 def _number(header: dict[str, str], key: str) -> tuple[float, str]:
     """The leading number of a header value and the unit after it."""
     value, unit = (header[key].split(None, 1) + [""])[:2]
-    try:
-        x = float(value)
-    except ValueError:
-        raise InvalidInput(f"expected a number, got {header[key]!r}", field=key) from None
-    if not math.isfinite(x):
-        raise InvalidInput(f"must be finite, got {header[key]!r}", field=key)
-    return x, unit.strip()
+    return finite_number(value, key, shown=header[key]), unit.strip()
 
 
 def _whole(header: dict[str, str], key: str, *, minimum: int | None = None) -> int:

@@ -65,6 +65,7 @@ import numpy as np
 from gaitscope.data import Camera, CameraRig
 from gaitscope.errors import InvalidInput
 from gaitscope.io._common import atomic_path, existing_file, reading
+from gaitscope.io._text import finite_number
 
 __all__ = ["read_qualisys_calibration", "write_qualisys_calibration"]
 
@@ -94,13 +95,7 @@ def _number(elem: ET.Element, attr: str, where: str, *, default: float | None = 
         if default is not None:
             return default
         raise InvalidInput("missing", field=field)
-    try:
-        value = float(text)
-    except ValueError:
-        raise InvalidInput(f"expected a number, got {text[:40]!r}", field=field) from None
-    if not np.isfinite(value):
-        raise InvalidInput(f"must be finite, got {text[:40]!r}", field=field)
-    return value
+    return finite_number(text, field)
 
 
 def _child(cam: ET.Element, tag: str, where: str) -> ET.Element:

@@ -23,7 +23,6 @@ cells, a cell that is not a number, an empty Time, a Time column that disagrees 
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
@@ -36,6 +35,7 @@ from gaitscope.io._text import (
     cells_to_floats,
     check_names,
     data_lines,
+    finite_number,
     format_rows,
     grid_deviation,
     grid_tolerance,
@@ -180,14 +180,7 @@ def _value(header: dict[str, str], key: str) -> str:
 
 
 def _number(header: dict[str, str], key: str) -> float:
-    text = _value(header, key)
-    try:
-        value = float(text)
-    except ValueError:
-        raise InvalidInput(f"expected a number, got {text[:40]!r}", field=key) from None
-    if not math.isfinite(value):
-        raise InvalidInput(f"must be finite, got {text[:40]!r}", field=key)
-    return value
+    return finite_number(_value(header, key), key)
 
 
 def _count(header: dict[str, str], key: str) -> int:
