@@ -324,6 +324,13 @@ def calibration_summary(result: RigCalibration) -> dict[str, object]:
     return out
 
 
+def default_report_path(toml_path: str | os.PathLike[str]) -> Path:
+    """Where :func:`write_calibration` puts the report of ``toml_path`` by default:
+    ``<name>_report.json`` beside it."""
+    path = Path(toml_path)
+    return path.with_name(path.stem + "_report.json")
+
+
 def calibration_brief(toml_path: str | os.PathLike[str]) -> dict[str, object] | None:
     """The checks of the report written beside a calibration TOML by
     :func:`write_calibration` (``<name>_report.json``), compact for a capture's own
@@ -331,8 +338,7 @@ def calibration_brief(toml_path: str | os.PathLike[str]) -> dict[str, object] | 
     scale ratio and residual, the world frame and the warnings.  ``None`` when there is
     no such report (a calibration from elsewhere); a corrupt one raises
     :class:`~gaitscope.errors.InvalidInput` naming it."""
-    path = Path(toml_path)
-    path = path.with_name(path.stem + "_report.json")
+    path = default_report_path(toml_path)
     if not path.is_file():
         return None
     try:
@@ -365,7 +371,7 @@ def write_calibration(result: RigCalibration, toml_path: str | os.PathLike[str],
     summary = json.dumps(calibration_summary(result), indent=1)
     toml_path = Path(toml_path)
     report = Path(report_path) if report_path is not None \
-        else toml_path.with_name(toml_path.stem + "_report.json")
+        else default_report_path(toml_path)
     toml_path.parent.mkdir(parents=True, exist_ok=True)
     io.write(toml_path, result.rig)
     with atomic_path(report) as tmp:
