@@ -5,7 +5,7 @@ import pytest
 
 from gaitscope.camera.sync import DropSync, refine_offsets, resample_to_common
 from gaitscope.data import Keypoints2D
-from gaitscope.data._timeseries import resample_linear
+from gaitscope.data.timeseries import resample_linear
 from gaitscope.errors import InvalidInput
 from gaitscope.sim import walk
 from gaitscope.sim.cameras import dropped_object, render_trial, stereo_rig

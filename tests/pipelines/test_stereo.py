@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gaitscope.data._timeseries import resample_linear
+from gaitscope.data.timeseries import resample_linear
 from gaitscope.errors import InvalidInput
 from gaitscope.pipelines.stereo import reconstruct
 from gaitscope.sim.scenes import stereo_lab

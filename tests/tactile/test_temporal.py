@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gaitscope.data import Keypoints2D, Motion
-from gaitscope.data._timeseries import resample_linear
+from gaitscope.data.timeseries import resample_linear
 from gaitscope.errors import InvalidInput
 from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.scenes import walkway_lab

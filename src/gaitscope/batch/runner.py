@@ -117,7 +117,7 @@ def _distributed(client: Any, jobs: Sequence[TrialJob], out: Path, retries: int,
 
 
 def _write_failures(failed: Sequence[TrialOutcome], out: Path) -> Path:
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     buf = _stdio.StringIO()
     w = csv.writer(buf, lineterminator="\n")

@@ -114,7 +114,7 @@ def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.Path
         Without pyarrow (the ``[dist]`` extra).
     """
     from gaitscope.errors import MissingDependency
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     try:
         import pyarrow as pa
@@ -155,7 +155,7 @@ def read_cohort_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         Naming the file (and the column) when it is unreadable or a number is not one.
     """
     from gaitscope.errors import InvalidInput
-    from gaitscope.io._common import reading
+    from gaitscope.io.files import reading
 
     with reading(path, "cohort CSV"), open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))

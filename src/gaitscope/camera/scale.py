@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gaitscope.data import CameraRig
-from gaitscope.data._validate import positive_finite, rigid_pose
+from gaitscope.data.validate import positive_finite, rigid_pose
 from gaitscope.errors import InvalidInput
 
 __all__ = ["RodScale", "world_from_rod", "scale_rig", "transform_rig"]

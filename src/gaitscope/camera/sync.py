@@ -22,8 +22,8 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares, minimize_scalar
 
 from gaitscope.data import Keypoints2D
-from gaitscope.data._timeseries import resample_linear
-from gaitscope.data._validate import positive_finite
+from gaitscope.data.timeseries import resample_linear
+from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
 
 __all__ = ["DropSync", "refine_offsets", "resample_to_common"]

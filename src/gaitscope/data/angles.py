@@ -7,8 +7,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gaitscope.data._timeseries import TimeAxis, resample_linear
-from gaitscope.data._validate import (
+from gaitscope.data.timeseries import TimeAxis, resample_linear
+from gaitscope.data.validate import (
     check_size,
     finite,
     frozen_array,

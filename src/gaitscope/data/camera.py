@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gaitscope.data._validate import frozen_array, names_tuple, set_frozen
+from gaitscope.data.validate import frozen_array, names_tuple, set_frozen
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Camera", "CameraRig", "PoseSequence", "rodrigues_to_matrix", "matrix_to_rodrigues"]

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitscope.data._validate import frozen_array, set_frozen
+from gaitscope.data.validate import frozen_array, set_frozen
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Events", "EVENT_KINDS", "SIDES"]

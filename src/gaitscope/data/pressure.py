@@ -6,8 +6,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gaitscope.data._timeseries import TimeAxis
-from gaitscope.data._validate import finite, frozen_array, positive_finite, set_frozen
+from gaitscope.data.timeseries import TimeAxis
+from gaitscope.data.validate import finite, frozen_array, positive_finite, set_frozen
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Pressure"]

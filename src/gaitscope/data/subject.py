@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from gaitscope.data._validate import ReadOnlyDict, positive_or_nan, set_frozen
+from gaitscope.data.validate import ReadOnlyDict, positive_or_nan, set_frozen
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Subject", "SUBJECT_PARAMETERS"]

@@ -6,7 +6,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from gaitscope.data._validate import ReadOnlyDict
 from gaitscope.data.analog import Analog
 from gaitscope.data.angles import Angles
 from gaitscope.data.events import Events
@@ -14,6 +13,7 @@ from gaitscope.data.keypoints import Keypoints2D
 from gaitscope.data.motion import Motion
 from gaitscope.data.pressure import Pressure
 from gaitscope.data.subject import Subject
+from gaitscope.data.validate import ReadOnlyDict
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Trial"]

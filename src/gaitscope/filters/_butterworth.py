@@ -7,7 +7,7 @@ import operator
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-from gaitscope.data._validate import positive_finite
+from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
 from gaitscope.filters._common import Data, mask_groups, runs, unwrap
 

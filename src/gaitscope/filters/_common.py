@@ -8,9 +8,9 @@ from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
-from gaitscope.data._validate import positive_finite
 from gaitscope.data.angles import Angles
 from gaitscope.data.motion import Motion
+from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
 
 Data = TypeVar("Data", Motion, Angles, np.ndarray)

@@ -6,8 +6,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from gaitscope.data._validate import positive_finite
 from gaitscope.data.motion import Motion
+from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
 
 __all__ = ["KalmanSmoother"]

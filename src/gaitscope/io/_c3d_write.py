@@ -21,7 +21,7 @@ from gaitscope.io._c3d_names import (
     SIDE_CONTEXT,
     angle_labels,
 )
-from gaitscope.io._common import atomic_path
+from gaitscope.io.files import atomic_path
 
 __all__ = ["write_c3d"]
 

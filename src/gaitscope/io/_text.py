@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file
+from gaitscope.io.files import atomic_path, existing_file
 
 __all__ = ["read_text", "text_lines", "data_lines", "cells_to_floats", "print_resolution",
            "grid_deviation", "grid_tolerance", "uniform_rate_hz", "check_names", "format_rows",

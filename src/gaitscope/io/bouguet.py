@@ -41,8 +41,8 @@ import numpy as np
 from gaitscope.data import Camera, CameraRig
 from gaitscope.data.camera import matrix_to_rodrigues
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file, length_scale, reading
 from gaitscope.io._mat5 import read_mat5
+from gaitscope.io.files import atomic_path, existing_file, length_scale, reading
 
 __all__ = ["read_bouguet", "read_bouguet_errors", "write_bouguet"]
 

@@ -32,7 +32,7 @@ from gaitscope.io._c3d_names import (
     unique,
 )
 from gaitscope.io._c3d_write import write_c3d
-from gaitscope.io._common import existing_file, length_scale, reading
+from gaitscope.io.files import existing_file, length_scale, reading
 
 __all__ = ["read_c3d", "write_c3d"]
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from gaitscope.data import Camera, CameraRig
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file, length_scale, reading
+from gaitscope.io.files import atomic_path, existing_file, length_scale, reading
 
 __all__ = ["read_calibration_toml", "read_calibration_metadata", "write_calibration_toml"]
 

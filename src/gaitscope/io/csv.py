@@ -32,7 +32,6 @@ import numpy as np
 
 from gaitscope.data import Angles, Motion
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import reading
 from gaitscope.io._text import (
     cells_to_floats,
     check_names,
@@ -44,6 +43,7 @@ from gaitscope.io._text import (
     uniform_rate_hz,
     write_lines,
 )
+from gaitscope.io.files import reading
 
 __all__ = ["read_csv", "write_csv"]
 

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file, reading
+from gaitscope.io.files import atomic_path, existing_file, reading
 
 __all__ = [
     "read_depth_png",

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitscope.data import Angles
-from gaitscope.data._validate import (
+from gaitscope.data.validate import (
     ReadOnlyDict,
     check_size,
     frozen_array,
@@ -44,7 +44,6 @@ from gaitscope.data._validate import (
     set_frozen,
 )
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import reading
 from gaitscope.io._text import (
     cells_to_floats,
     check_names,
@@ -56,6 +55,7 @@ from gaitscope.io._text import (
     uniform_rate_hz,
     write_lines,
 )
+from gaitscope.io.files import reading
 
 __all__ = ["MotTable", "is_translation", "read_mot", "read_mot_table", "write_mot",
            "write_mot_table"]

@@ -27,7 +27,7 @@ import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_dir, reading
+from gaitscope.io.files import atomic_dir, reading
 
 __all__ = ["read_openpose", "read_openpose_people", "write_openpose"]
 

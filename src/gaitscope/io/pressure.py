@@ -50,8 +50,8 @@ import numpy as np
 
 from gaitscope.data import Pressure
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file, length_scale, reading
 from gaitscope.io._text import finite_number
+from gaitscope.io.files import atomic_path, existing_file, length_scale, reading
 
 __all__ = ["read_pressure_ascii", "read_pressure_header", "write_pressure_ascii",
            "PRESSURE_UNITS_KPA"]

@@ -64,8 +64,8 @@ import numpy as np
 
 from gaitscope.data import Camera, CameraRig
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file, reading
 from gaitscope.io._text import finite_number
+from gaitscope.io.files import atomic_path, existing_file, reading
 
 __all__ = ["read_qualisys_calibration", "write_qualisys_calibration"]
 

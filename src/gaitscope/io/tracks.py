@@ -25,7 +25,7 @@ import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path, existing_file, reading
+from gaitscope.io.files import atomic_path, existing_file, reading
 
 __all__ = ["read_tracks", "write_tracks"]
 

@@ -30,7 +30,6 @@ import numpy as np
 
 from gaitscope.data import Motion
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import length_scale, reading
 from gaitscope.io._text import (
     cells_to_floats,
     check_names,
@@ -44,6 +43,7 @@ from gaitscope.io._text import (
     text_lines,
     write_lines,
 )
+from gaitscope.io.files import length_scale, reading
 
 __all__ = ["read_trc", "write_trc"]
 

@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_dir, atomic_path, existing_file
+from gaitscope.io.files import atomic_dir, atomic_path, existing_file
 
 __all__ = ["VideoInfo", "video_info", "iter_frames", "read_frames", "read_image", "image_files",
            "write_video", "write_image_sequence", "IMAGE_SUFFIXES"]

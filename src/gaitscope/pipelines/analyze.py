@@ -271,7 +271,7 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
 
 
 def _atomic_text(path: Path, text: str) -> None:
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     with atomic_path(path) as tmp:
         tmp.write_text(text)

@@ -366,7 +366,7 @@ def write_calibration(result: RigCalibration, toml_path: str | os.PathLike[str],
                       report_path: str | os.PathLike[str] | None = None) -> list[Path]:
     """Write the rig as calibration TOML and the report as JSON; returns the files."""
     from gaitscope import io
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     summary = json.dumps(calibration_summary(result), indent=1)
     toml_path = Path(toml_path)

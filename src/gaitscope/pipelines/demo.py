@@ -19,7 +19,7 @@ import numpy as np
 from gaitscope import io
 from gaitscope.data import Motion, Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.io._common import atomic_path
+from gaitscope.io.files import atomic_path
 
 __all__ = ["DemoResult", "run_demo"]
 

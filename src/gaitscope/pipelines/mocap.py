@@ -222,7 +222,7 @@ def write_mocap(result: MocapResult, out_dir: str | os.PathLike[str], *,
     beside it by ``gaitscope calibrate`` go into ``reconstruction.json`` as
     ``calibration`` (:func:`~gaitscope.pipelines.calibrate.calibration_brief`)."""
     from gaitscope import io
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
     from gaitscope.pipelines.calibrate import calibration_brief
 
     out = Path(out_dir)

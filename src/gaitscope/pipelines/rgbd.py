@@ -371,7 +371,7 @@ def write_rgbd(result: RGBDResult, out_dir: str | os.PathLike[str]) -> list[Path
     """Write the world-frame joints (C3D, TRC), the camera path (``rgbd.json``), the
     quality facts (``quality.json``, :func:`rgbd_quality`) and the analysis."""
     from gaitscope import io
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -440,7 +440,7 @@ def read_poses(path: str | os.PathLike[str], n_frames: int) -> tuple[np.ndarray,
     camera → world, ``#`` comments), one row per frame."""
     from scipy.spatial.transform import Rotation
 
-    from gaitscope.io._common import existing_file
+    from gaitscope.io.files import existing_file
 
     p = existing_file(path)
     try:

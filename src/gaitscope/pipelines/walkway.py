@@ -269,7 +269,7 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
 
 def write_walkway(result: WalkwayResult, out_dir: str | os.PathLike[str]) -> list[Path]:
     """Write ``bones.json`` (lengths in mm, T1, eq. 2 check, steps) into ``out_dir``."""
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

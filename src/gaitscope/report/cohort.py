@@ -63,7 +63,7 @@ def _trial_value(row: dict[str, Any], columns: tuple[str, ...]) -> float:
 def _failures(path: Path) -> list[dict[str, str]]:
     if not path.is_file():
         return []
-    from gaitscope.io._common import reading
+    from gaitscope.io.files import reading
 
     with reading(path, "failure list"), open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))

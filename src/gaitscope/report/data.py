@@ -107,7 +107,7 @@ class ReportData:
 
 
 def _json(path: Path, required: tuple[str, ...] = ()) -> dict[str, Any]:
-    from gaitscope.io._common import reading
+    from gaitscope.io.files import reading
 
     with reading(path, "JSON"):
         doc = json.loads(path.read_text(encoding="utf-8"))

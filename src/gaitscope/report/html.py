@@ -238,7 +238,7 @@ def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     InvalidInput
         As :func:`build_report`.
     """
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     html = build_report(result_dir, model=model, title=title)
     path = _output(out)
@@ -274,7 +274,7 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     from matplotlib.figure import Figure
 
     from gaitscope.gait.normative import default_normative
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
     from gaitscope.report.cohort import COHORT_FILE, cohort_figure, conditions_of, is_cohort_dir
 
     band = default_normative(NORMAL_SPEED_ND, n_points=101)

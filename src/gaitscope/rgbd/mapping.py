@@ -138,7 +138,7 @@ def save_map(keyframe_map: KeyframeMap, path: str | os.PathLike[str]) -> Path:
     Path
         The file written.
     """
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     target = Path(path)
     arrays = {name: np.asarray(getattr(keyframe_map, name)) for name in _FIELDS}

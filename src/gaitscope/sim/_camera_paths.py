@@ -23,7 +23,7 @@ import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
 from gaitscope.data import Camera, Motion, PoseSequence
-from gaitscope.data._validate import finite, frozen_array, positive_finite, set_frozen
+from gaitscope.data.validate import finite, frozen_array, positive_finite, set_frozen
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._room import Room
 

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gaitscope.data import Camera, Motion
-from gaitscope.data._validate import positive_finite
+from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._depth_sensor import in_range, sensor_depth
 from gaitscope.sim._room import Room, make_room

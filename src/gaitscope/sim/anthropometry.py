@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitscope.data import Subject
-from gaitscope.data._validate import ReadOnlyDict
+from gaitscope.data.validate import ReadOnlyDict
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Body", "PROPORTIONS", "make_body", "random_body"]

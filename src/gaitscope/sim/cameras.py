@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitscope.data import Camera, CameraRig, Keypoints2D, Motion, Trial, rodrigues_to_matrix
-from gaitscope.data._timeseries import resample_linear
+from gaitscope.data.timeseries import resample_linear
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._images import (
     MarkerView,

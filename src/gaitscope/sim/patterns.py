@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gaitscope.data._validate import ReadOnlyDict
+from gaitscope.data.validate import ReadOnlyDict
 from gaitscope.errors import InvalidInput
 from gaitscope.gait.reference import COMPONENTS, normative_mean
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitscope.data import Camera, Motion
-from gaitscope.data._validate import positive_finite
+from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._camera_paths import CameraPath, as_path, look_at, robot_camera, static_camera
 from gaitscope.sim._rgbd_camera import (

@@ -242,7 +242,7 @@ def make_scene(name: str, **options: Any) -> Scene:
 
 
 def _npz(path: Path, **arrays: np.ndarray) -> None:
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as f:
@@ -254,7 +254,7 @@ def _write_poses(path: Path, R: np.ndarray, t: np.ndarray) -> None:
     ``index tx ty tz qx qy qz qw``)."""
     from scipy.spatial.transform import Rotation
 
-    from gaitscope.io._common import atomic_path
+    from gaitscope.io.files import atomic_path
 
     R_cw = np.swapaxes(R, 1, 2)
     c = -np.einsum("fij,fj->fi", R_cw, t)
@@ -372,7 +372,7 @@ def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
     if "corners" in s:
         corners = np.asarray(s["corners"], dtype=float)
         text = json.dumps({name: corners[i].tolist() for i, name in enumerate("abcd")}, indent=1)
-        from gaitscope.io._common import atomic_path
+        from gaitscope.io.files import atomic_path
 
         with atomic_path(out / "frame_corners.json") as tmp:
             tmp.write_text(text)

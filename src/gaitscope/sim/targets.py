@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 
 from gaitscope.data import Camera
-from gaitscope.data._validate import rigid_pose
+from gaitscope.data.validate import rigid_pose
 from gaitscope.errors import InvalidInput
 
 __all__ = [

@@ -60,8 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitscope.data import Camera, Events, Motion, Pressure, Trial, rodrigues_to_matrix
-from gaitscope.data._timeseries import resample_linear
-from gaitscope.data._validate import set_frozen
+from gaitscope.data.timeseries import resample_linear
+from gaitscope.data.validate import set_frozen
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._plantar import (
     _LIFT_M,

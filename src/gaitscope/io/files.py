@@ -1,4 +1,5 @@
-"""Helpers every reader and writer shares: error translation, atomic writes, units."""
+"""File helpers every reader and writer shares: error translation, atomic writes of a
+file or a folder, length units.  Public: every package that writes output uses them."""
 
 from __future__ import annotations
 
