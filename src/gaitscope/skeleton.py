@@ -28,7 +28,7 @@ from gaitscope.errors import InvalidInput
 __all__ = [
     "JOINTS", "MARKERS", "SEGMENTS", "KEYPOINT_MODELS", "PIG_MARKERS", "PIG_ANGLE_COMPONENTS",
     "ANGLE_NAMES", "keypoint_names", "keypoint_model_for_count", "canonical_names",
-    "pig_label", "side_of", "mirror",
+    "pig_label", "side_of", "mirror", "pose_model_labels_to_canonical",
 ]
 
 
@@ -220,3 +220,15 @@ def mirror(name: str) -> str:
     if name.endswith("_r"):
         return name[:-2] + "_l"
     return name
+
+
+def pose_model_labels_to_canonical(labels: Iterable[str]) -> tuple[str, ...]:
+    """``labels`` with pose-model joint labels (BODY_25, COCO, MediaPipe: ``RHip``,
+    ``LHeel``, ``midHip`` … as OpenPose and OpenCap write them, any case) turned into
+    canonical names; the labels as they are when none is a pose model's, or when
+    renaming would give two points one name."""
+    table = {label.lower(): name for model in KEYPOINT_MODELS.values()
+             for label, name in model.items()}
+    labels = tuple(labels)
+    renamed = tuple(table.get(n.lower(), n) for n in labels)
+    return labels if len(set(renamed)) != len(renamed) else renamed

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from gaitscope import io
+from gaitscope.naming import subject_id, trial_name
 from gaitscope.sim.cohort import cohort
 
 PATTERNS = ("normal", "drop_foot")
@@ -19,7 +20,7 @@ def write_cohort(folder: Path, n_subjects: int = 3) -> Path:
     names them."""
     folder.mkdir(parents=True, exist_ok=True)
     for item in cohort(n_subjects, PATTERNS, 1, seed=0):
-        name = f"S{item.subject + 1:02d}_{item.pattern}_{item.repeat + 1:02d}.c3d"
+        name = f"{trial_name(subject_id(item.subject), item.pattern, item.repeat)}.c3d"
         io.write(folder / name, item.trial)
     return folder
 
@@ -42,7 +43,7 @@ def cohort_dir(cohort_master, tmp_path) -> Path:
 def cluster_client():
     """A LocalCluster of 2 worker processes (1 thread each), shared by the tests."""
     pytest.importorskip("distributed")
-    from gaitscope.batch.cluster import client
+    from gaitscope.cluster import client
 
     with client(n_workers=2, threads_per_worker=1, processes=True) as c:
         yield c

@@ -3,6 +3,7 @@ and classification folds on the batch's cluster."""
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -11,8 +12,8 @@ import pytest
 
 from gaitscope import io
 from gaitscope.batch import discover_trials, run_batch
-from gaitscope.batch.table import read_cohort_csv, write_cohort_table
 from gaitscope.errors import InvalidInput
+from gaitscope.results.cohort import read_cohort_csv, write_cohort_table
 from tests.batch.conftest import CORRUPT
 
 
@@ -41,7 +42,7 @@ def test_names_static_trials_and_duplicates(cohort_master, tmp_path):
         discover_trials(root, "analyze", cutof_hz=6)
     with pytest.raises(InvalidInput, match="no mocap trials"):
         discover_trials(root, "mocap")
-    with pytest.raises(InvalidInput, match="unknown pipeline"):
+    with pytest.raises(InvalidInput, match="unknown set-up"):
         discover_trials(root, "stereo-magic")
 
 
@@ -71,8 +72,8 @@ def scene_root(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize("pipeline,roles", [
     ("mocap", ["calibration", "drop", "tracks"]),
-    ("walkway", ["camera", "frame_corners", "keypoints", "pressure"]),
-    ("rgbd", ["camera", "color", "depth", "keypoints"]),
+    ("walkway", ["camera", "corners", "keypoints", "pressure"]),
+    ("rgbd", ["color", "depth", "intrinsics", "keypoints"]),
 ])
 def test_scene_folders_are_discovered_and_run(scene_root, tmp_path, pipeline, roles):
     (job,) = discover_trials(scene_root, pipeline)
@@ -111,12 +112,8 @@ def test_csv_and_parquet_hold_the_same_table(tmp_path):
 
 
 def test_batch_command(cohort_dir, tmp_path, capsys):
-    from gaitscope.batch.cli import batch_command
-    from gaitscope.cli import app
-    from tests.test_cli import run
+    from tests.cli.test_app import run
 
-    if not any(c.name == "batch" for c in app.registered_commands):
-        app.command("batch")(batch_command)
     out = tmp_path / "out"
     code, text, err = run(["batch", "analyze", str(cohort_dir), "--out", str(out),
                            "--serial"], capsys)
@@ -126,12 +123,33 @@ def test_batch_command(cohort_dir, tmp_path, capsys):
                         capsys)
     assert code == 0 and "0 done, 6 skipped" in text
     code, text, _ = run(["batch", "analyze", "--twin", "2", "--out", str(tmp_path / "twin"),
-                         "--serial", "--set", "cutoff_hz=6"], capsys)
+                         "--serial", "--cutoff-hz", "6"], capsys)
     assert code == 0 and "2 done" in text
     assert len(read_cohort_csv(tmp_path / "twin" / "cohort.csv")) == 2
+    record = json.loads((tmp_path / "twin" / "S01_normal_01" / "batch.json").read_text())
+    assert record["options"]["cutoff_hz"] == 6.0
     code, _, err = run(["batch", "analyze", str(tmp_path / "nowhere"), "--out", str(out)],
                        capsys)
     assert code == 2 and "not a folder" in err
+
+
+def test_session_file_gives_the_batch_its_options(cohort_master, tmp_path, capsys):
+    """The options of the session file's table, the command line's winning over it."""
+    from tests.cli.test_app import run
+
+    session = tmp_path / "lab.toml"
+    session.write_text('[analyze]\ntrial = "walk.c3d"\ncutoff_hz = 4.0\nfill_gaps_s = 0.05\n')
+    single = tmp_path / "one"
+    single.mkdir()
+    shutil.copy(cohort_master / "S01_normal_01.c3d", single)
+    code, text, err = run(["batch", "analyze", str(single), "--out", str(tmp_path / "o"),
+                           "--serial", "--session", str(session), "--cutoff-hz", "5"], capsys)
+    assert code == 0, err
+    assert "inputs itself" in text
+    record = json.loads((tmp_path / "o" / "S01_normal_01" / "batch.json").read_text())
+    assert record["options"]["cutoff_hz"] == 5.0          # the command line's
+    assert record["options"]["fill_gaps_s"] == 0.05       # the session file's
+    assert record["options"]["flat_foot"] is False        # the set-up's default
 
 
 def test_classification_folds_run_on_the_batch_cluster(cluster_client):

@@ -10,9 +10,9 @@ import pytest
 
 from gaitscope import io
 from gaitscope.batch import discover_trials, job_hash, run_batch, twin_jobs
-from gaitscope.batch.table import read_cohort_csv
 from gaitscope.errors import InvalidInput
 from gaitscope.pipelines.analyze import analyze_trial
+from gaitscope.results.cohort import read_cohort_csv
 from tests.batch.conftest import CORRUPT
 
 GOOD = ["S01_drop_foot_01", "S01_normal_01", "S02_drop_foot_01", "S02_normal_01",
@@ -63,7 +63,7 @@ def test_interrupted_run_resumes_with_only_the_missing_trials(cohort_dir, tmp_pa
     out = tmp_path / "out"
     first = run_batch(jobs[:3], out, client=cluster_client)        # interrupted after 3
     assert len(first.done) == 3
-    stale = out / "S03_normal_01.tmp-dead"                        # killed mid-trial
+    stale = out / ".S03_normal_01.tmp-dead"                       # killed mid-trial
     stale.mkdir()
     (stale / "angles.csv").write_text("partial")
     resumed = run_batch(jobs, out, client=cluster_client)
@@ -111,7 +111,7 @@ def test_a_failing_trial_leaves_no_partial_output(cohort_dir, tmp_path, monkeypa
 
     def half_written(job, folder):
         calls.append(job.trial_id)
-        (Path(folder) / "angles.csv").write_text("half")
+        (folder.path / "angles.csv").write_text("half")
         if job.trial_id == GOOD[0]:
             raise InvalidInput("bad data", source=job.inputs["trial"])
         raise RuntimeError("worker hiccup")
@@ -135,11 +135,12 @@ def test_twin_jobs_generate_the_cohort_on_the_workers(tmp_path, cluster_client):
     assert (tmp_path / "dist" / "cohort.csv").read_bytes() == \
         (tmp_path / "serial" / "cohort.csv").read_bytes()
     # the worker's trial is the twin's trial: the table holds its analysis exactly
-    from gaitscope.batch.tasks import _twin_trial
+    from gaitscope.pipelines.twin import cohort_walk
 
     rows = {r["trial_id"]: r for r in read_cohort_csv(tmp_path / "dist" / "cohort.csv")}
     for job in (jobs[0], jobs[-1]):
-        walk, static = _twin_trial(dict(job.twin))
+        data = cohort_walk(dict(job.twin))
+        walk, static = data["trial"], data["static"]
         direct = analyze_trial(walk, static)
         assert rows[job.trial_id]["speed_m_s"] == direct.parameters.speed_m_s
         assert rows[job.trial_id]["gps_deg_L"] == direct.gps["L"][0]
@@ -216,27 +217,28 @@ def test_hash_ignores_paths_and_times_but_not_content(cohort_dir, tmp_path):
 
 def test_a_running_attempt_keeps_its_folder_and_a_failed_rename_keeps_the_old_result(
         tmp_path):
-    from gaitscope.batch.tasks import _publish, remove_stale, run_job
+    from gaitscope.batch.tasks import remove_stale, run_job
+    from gaitscope.results import publish_dir
 
     (job,) = twin_jobs(1)
     out = tmp_path / "out"
     out.mkdir()
-    other = out / f"{job.trial_id}.tmp-other"        # another attempt, still running
+    other = out / f".{job.trial_id}.tmp-other"       # another attempt, still running
     other.mkdir()
     assert run_job(job, out).status == "done"
     assert other.is_dir()                            # run_job never removes it
     before = (out / job.trial_id / "parameters.json").read_bytes()
     with pytest.raises(OSError):                     # the new folder vanished: rename fails
-        _publish(out / "gone", out / job.trial_id, "another hash")
+        publish_dir(out / "gone", out / job.trial_id, keep=lambda p: False)
     assert (out / job.trial_id / "parameters.json").read_bytes() == before
-    unrelated = out / "S99_normal_01.tmp-x"
+    unrelated = out / ".S99_normal_01.tmp-x"
     unrelated.mkdir()
     assert remove_stale(out, [job.trial_id]) == [other]
     assert _leftovers(out) == [unrelated.name]
 
 
 def test_unreadable_cohort_csv_and_scheduler_name_the_field(tmp_path):
-    from gaitscope.batch.cluster import dask_client
+    from gaitscope.cluster import dask_client
 
     bad = tmp_path / "cohort.csv"
     bad.write_text("trial_id,speed_m_s\na,fast\n", encoding="utf-8")

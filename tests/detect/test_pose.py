@@ -73,7 +73,7 @@ def test_mediapipe_missing_names_the_extra():
                     reason="mediapipe is installed")
 def test_keypoints_command_without_the_extra_is_one_line(tmp_path, capsys):
     from gaitscope.io.video import write_image_sequence
-    from tests.test_cli import run
+    from tests.cli.test_app import run
 
     write_image_sequence(tmp_path / "frames", np.zeros((3, 32, 32, 3), np.uint8))
     code, _, err = run(["keypoints", str(tmp_path / "frames"), "--out",

@@ -60,11 +60,12 @@ def test_twin_spatiotemporal_and_events_against_truth():
 
 def test_opencap_trc_is_turned_z_up_and_renamed():
     from gaitscope.data import Trial
-    from gaitscope.pipelines.analyze import canonical_joints, z_up
+    from gaitscope.kinematics.frames import z_up
+    from gaitscope.skeleton import pose_model_labels_to_canonical
 
     raw = Trial(io.read(shared_file("opencap", "walk.trc")))   # OpenSim: y up, BODY_25 names
-    t = z_up(canonical_joints(raw))
-    m = t.motion
+    names = pose_model_labels_to_canonical(raw.motion.names)
+    m = z_up(raw.motion.rename(dict(zip(raw.motion.names, names, strict=True))))
     assert "heel_l" in m and "mid_hip" in m
     # pelvis about 1 m above the heels, and the heels on the floor's level
     assert 0.8 < np.nanmean(m["mid_hip"][:, 2] - m["heel_l"][:, 2]) < 1.2
@@ -75,7 +76,7 @@ def test_opencap_trc_is_turned_z_up_and_renamed():
 
 
 def test_gap_filling_is_counted_and_reported(tmp_path):
-    """Gaps up to ``max_gap_s`` are filled (cubic spline) and counted per point; the
+    """Gaps up to ``fill_gaps_s`` are filled (cubic spline) and counted per point; the
     filled trajectory is within 1 mm of the truth; parameters.json carries the counts."""
     import json
 
@@ -87,7 +88,7 @@ def test_gap_filling_is_counted_and_reported(tmp_path):
     pos[150:156, k] = np.nan                                  # 6 frames = 60 ms at 100 Hz
     pos[250:290, k] = np.nan                                  # 40 frames: too long
     gapped = truth.replace(motion=Motion(pos, truth.motion.names, truth.motion.rate_hz))
-    result = analyze_trial(gapped, max_gap_s=0.1)
+    result = analyze_trial(gapped, fill_gaps_s=0.1)
     assert result.gaps_filled["ankle_l"] == 6
     assert sum(result.gaps_filled.values()) == 6
     filled = result.trial.motion["ankle_l"]
@@ -96,8 +97,8 @@ def test_gap_filling_is_counted_and_reported(tmp_path):
     write_analysis(result, tmp_path)
     doc = json.loads((tmp_path / "parameters.json").read_text())
     assert doc["gaps_filled"]["ankle_l"] == 6
-    from gaitscope.report.data import load_result
     from gaitscope.report.sections import point_rows
+    from gaitscope.results import load_result
 
     rows = {r["name"]: r for r in point_rows(load_result(tmp_path))}
     assert rows["ankle_l"]["filled"] == 6                    # the report's quality table

@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from gaitscope.errors import InvalidInput
-from gaitscope.pipelines.rgbd import build_map, floor_frame, read_poses, run_rgbd
+from gaitscope.pipelines.rgbd import run_rgbd
+from gaitscope.rgbd import MapBuilder
 from gaitscope.sim.detector import detect_keypoints
-from gaitscope.sim.scenes import _write_poses, rgbd_robot, write_scene
-from tests.test_cli import run
+from gaitscope.sim.scenes import rgbd_robot, write_scene
+from tests.cli.test_app import run
 
 LOWER = tuple(f"{j}_{s}" for j in ("hip", "knee", "ankle", "heel", "toe") for s in "lr")
 
@@ -22,34 +22,6 @@ def _exact(seq):
     return kp, cam
 
 
-def test_floor_frame_takes_the_plane_to_z0():
-    n = np.array([0.1, -0.9, 0.2])
-    n /= np.linalg.norm(n)
-    d = 0.7
-    R, t = floor_frame(n, d)
-    on_plane = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, -0.2, 0.5]])
-    on_plane -= (on_plane @ n + d)[:, None] * n                 # project onto n·x + d = 0
-    np.testing.assert_allclose((on_plane @ R.T + t)[:, 2], 0.0, atol=1e-12)
-    np.testing.assert_allclose(R @ n, [0, 0, 1], atol=1e-12)
-
-
-def test_poses_file_round_trip(tmp_path):
-    rng = np.random.default_rng(1)
-    from scipy.spatial.transform import Rotation
-
-    R = Rotation.random(4, random_state=1).as_matrix()
-    t = rng.normal(size=(4, 3))
-    _write_poses(tmp_path / "poses.txt", R, t)
-    R2, t2 = read_poses(tmp_path / "poses.txt", 4)
-    np.testing.assert_allclose(R2, R, atol=1e-8)
-    np.testing.assert_allclose(t2, t, atol=1e-8)
-    with pytest.raises(InvalidInput, match="4 poses for 5 frames"):
-        read_poses(tmp_path / "poses.txt", 5)
-    (tmp_path / "bad.txt").write_text("0 1 2 3 0 0 0 2\n")
-    with pytest.raises(InvalidInput, match="unit length"):
-        read_poses(tmp_path / "bad.txt", 1)
-
-
 def test_still_camera_levelled_on_the_floor():
     seq = rgbd_robot(seed=0, moving=False, image_size=(320, 240)).sensors["rgbd"]
     kp, cam = _exact(seq)
@@ -57,7 +29,7 @@ def test_still_camera_levelled_on_the_floor():
     assert set(r.modes) == {"static"}
     # the world is the camera's frame turned onto the floor it sees: the truth's soles
     # (heel/toe centres, 2–4 cm above the floor) land within 2 cm of their height
-    R0, t0 = r.camera_R[0], r.camera_t[0]
+    R0, t0 = r.camera.R[0], r.camera.t[0]
     truth = seq.joints.select(LOWER).transform(R0.T, -R0.T @ t0)
     feet = truth.select([f"{p}_{s}" for p in ("heel", "toe") for s in "lr"]).positions
     assert np.nanmin(feet[..., 2]) == pytest.approx(0.0, abs=0.03)
@@ -67,31 +39,6 @@ def test_still_camera_levelled_on_the_floor():
     assert np.nanmedian(err) < 0.02
     detected = np.isfinite(kp.xy[0][:, [kp.names.index(n) for n in LOWER], 0])
     assert np.isfinite(err).sum() >= 0.95 * detected.sum() and detected.sum() > 100
-
-
-def test_capture_decodes_each_depth_frame_once(monkeypatch):
-    from gaitscope.io.depth import decode_depth_rgb8, encode_depth_rgb8
-    from gaitscope.pipelines.rgbd import RGBDCapture
-    from gaitscope.rgbd import stream
-
-    seq = rgbd_robot(seed=0, moving=False, n_frames=3, image_size=(320, 240)).sensors["rgbd"]
-    kp, cam = _exact(seq)
-    mm = np.rint(np.nan_to_num(seq.depth_m, nan=0.0) * 1000).astype(np.uint16)
-    calls = []
-
-    def counted(img, **kw):
-        calls.append(1)
-        return decode_depth_rgb8(img, **kw)
-
-    monkeypatch.setattr(stream, "decode_depth_rgb8", counted)
-    cap = RGBDCapture(cam, kp.names).reset()
-    ref = RGBDCapture(cam, kp.names).reset()
-    for i in range(len(seq)):
-        f = cap.process(seq.color[i], encode_depth_rgb8(mm[i]), (kp.xy[0, i], kp.confidence[0, i]))
-        g = ref.process(seq.color[i], mm[i], (kp.xy[0, i], kp.confidence[0, i]))
-        np.testing.assert_allclose(f.raw_m, g.raw_m, atol=1e-9, equal_nan=True)
-        np.testing.assert_allclose(f.camera_R, g.camera_R, atol=1e-12)
-    assert len(calls) == len(seq)                       # one decode per frame
 
 
 @pytest.fixture(scope="module")
@@ -104,10 +51,10 @@ def test_moving_camera_localised_in_the_map(moving):
     seq = moving.sensors["rgbd"]
     kp, cam = _exact(seq)
     c, d, R, t = moving.sensors["survey"]
-    m = build_map(c, d, cam, poses=(R, t)).map_
+    m = MapBuilder().build(c, d, cam, R=R, t=t).map_
     r = run_rgbd(seq.color, seq.depth_m, kp, cam, keyframe_map=m, analyze=False)
     assert np.mean(r.modes == "lost") < 0.1
-    cam_err = np.linalg.norm(r.camera_centers_m - seq.path.centers_m, axis=1)
+    cam_err = np.linalg.norm(r.camera.centers_m - seq.path.centers_m, axis=1)
     assert np.nanmedian(cam_err) < 0.03                  # measured ~6 mm at 640×480
     err = np.linalg.norm(r.raw.select(LOWER).positions
                          - moving.trial.motion.resample(30.0).select(LOWER).positions[:16],

@@ -11,7 +11,7 @@ from gaitscope.pipelines.walkway import run_walkway
 from gaitscope.sim.cameras import smooth_at
 from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.scenes import walkway_lab, write_scene
-from tests.test_cli import run
+from tests.cli.test_app import run
 
 START_S = 0.137                 # the camera starts 137 ms after the walkway
 
@@ -136,15 +136,14 @@ def test_left_camera_step_ambiguity_resolved_by_stance_sides():
     r = run_walkway(sc.sensors["pressure"], kp, cam, corners, side="L")
     assert abs(r.t1_s - START_S) < 0.005
     # the clock moved by one whole step (the stances' sides settled it)
-    from gaitscope.pipelines.walkway import _sensing_columns
-    from gaitscope.tactile import FootprintAnalysis, TemporalFusion
+    from gaitscope.tactile import FootprintAnalysis, TemporalFusion, sensing_columns
 
     w = sc.sensors["walkway"]
     fa = FootprintAnalysis(sensing_offset_m=w.sensing_offset_m).fit(sc.sensors["pressure"])
     tf = TemporalFusion().fit(
         kp, fa.equal_load_s_, steps=[(s.side, s.onset_s, s.offset_s) for s in fa.steps_
                                      if not s.on_edge],
-        roi_x_px=_sensing_columns(sc.sensors["pressure"], corners, 2.035, 0.455,
+        roi_x_px=sensing_columns(sc.sensors["pressure"], corners, 2.035, 0.455,
                                   w.sensing_offset_m))
     assert abs(tf.step_shift_) == 1
     m = sc.trial.motion

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from gaitscope.batch import run_batch, twin_jobs
-from gaitscope.batch.table import read_cohort_csv
 from gaitscope.errors import InvalidInput
 from gaitscope.report import build_report, write_pdf, write_report
+from gaitscope.results.cohort import read_cohort_csv
 
 
 @pytest.fixture(scope="module")

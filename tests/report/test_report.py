@@ -7,10 +7,11 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
-from gaitscope.data import Motion, Trial
+from gaitscope.data import Motion, PoseSequence, Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.pipelines.analyze import analyze_trial, write_analysis
-from gaitscope.report import build_report, load_result, write_pdf, write_report
+from gaitscope.report import build_report, write_pdf, write_report
+from gaitscope.results import load_result
 from gaitscope.sim import walk
 from gaitscope.skeleton import JOINTS
 
@@ -93,7 +94,7 @@ def rgbd_dir(tmp_path_factory):
     t[:, 0] -= np.linspace(0, 1, n)                           # the robot backs away
     trial = Trial(m, meta={"source": "gaitscope.pipelines.rgbd"})
     res = RGBDResult(trial, Motion(raw, m.names, m.rate_hz, "world"),
-                     np.tile(np.eye(3), (n, 1, 1)), t, np.array(["static"] * n),
+                     PoseSequence(np.tile(np.eye(3), (n, 1, 1)), t), np.array(["static"] * n),
                      np.zeros(n, int), np.full(n, 20.0), np.full(n, 5.0),
                      analysis=analyze_trial(trial), notes=["test note"])
     out = tmp_path_factory.mktemp("rgbd")

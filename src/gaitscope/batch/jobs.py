@@ -1,25 +1,26 @@
 """Batch jobs: what one trial of a cohort is, how trials are found on disk, and their hash.
 
-A :class:`TrialJob` names one trial (``trial_id``, subject, condition), the pipeline to
-run, its input files by role and the pipeline's options.  :func:`discover_trials`
-finds the jobs of a folder for a pipeline:
+A :class:`TrialJob` names one trial (``trial_id``, subject, condition), the set-up to
+run (:data:`gaitscope.pipelines.SETUPS`), its input files by role and the set-up's
+options.  :func:`discover_trials` finds the jobs of a folder for a set-up, by the
+set-up's own discovery (:meth:`gaitscope.pipelines.setup.Setup.find_trials`):
 
 - ``analyze`` — every ``.c3d`` / ``.trc`` file below the folder (a ``.trc`` beside a
   ``.c3d`` of the same stem is the same trial and is left out).  Files whose name holds
   ``static`` are static calibration trials, not walks: each walk gets the static trial
   of its subject (first by name) as its ``static`` input.
 - ``mocap`` — every folder holding ``calibration.toml`` and ``markers.npz`` (or
-  ``tracks.npz``), with ``drop.npz`` when there (``gaitscope simulate --scene stereo``).
+  ``tracks.npz``), with ``drop.npz`` when there (``gaitscope simulate --scene stereo``),
+  or ``keypoints/<camera>/`` OpenPose folders (``--scene markerless``).
 - ``rgbd`` — every folder holding ``rgb/``, ``depth/``, ``camera.toml`` and
   ``keypoints/`` (OpenPose JSON), with ``map.npz`` or ``map_frames/`` (+ ``poses.txt``)
   when there (``--scene rgbd``).
 - ``walkway`` — every folder holding ``pressure.asf``, ``camera.toml``,
-  ``frame_corners.json`` and ``keypoints/`` (``--scene walkway`` writes no 2D joints:
-  add the camera's OpenPose folder as ``keypoints/``).
+  ``frame_corners.json`` and ``keypoints/`` (``--scene walkway``).
 
-Subject and condition come from the name (:func:`gaitscope.classify.dataset.
-parse_trial_name`, ``S01_normal_01``) of the file (``analyze``) or the trial folder,
-else from the folders below the input folder (``SUBJECT/CONDITION/...``).
+Subject and condition come from the name (:func:`gaitscope.naming.subject_of`,
+``S01_normal_01``) of the file (``analyze``) or the trial folder, else from the
+folders below the input folder (``SUBJECT/CONDITION/...``).
 
 :func:`twin_jobs` makes jobs that generate a digital-twin subject's trial on the worker
 itself (no input files), for scale tests.  :func:`job_hash` is the content hash that
@@ -38,21 +39,11 @@ from pathlib import Path
 from typing import Any
 
 from gaitscope.errors import InvalidInput
+from gaitscope.naming import subject_id, subject_of, trial_name
+from gaitscope.pipelines import BATCH_SETUPS, SETUPS
+from gaitscope.pipelines.twin import PATTERNS
 
-__all__ = ["TrialJob", "PIPELINES", "PIPELINE_OPTIONS", "discover_trials", "twin_jobs",
-           "job_hash"]
-
-PIPELINE_OPTIONS: dict[str, dict[str, Any]] = {
-    "analyze": {"cutoff_hz": None, "flat_foot": False, "marker_diameter_m": None,
-                "detect_events": True},
-    "mocap": {"cutoff_hz": 6.0, "level": True, "max_reprojection_px": 3.0},
-    "rgbd": {"rate_hz": 30.0, "depth_scale": 1000.0, "mask": True},
-    "walkway": {"rate_hz": 30.0, "side": "R"},
-}
-"""Options each pipeline takes in a batch, with their defaults (JSON values)."""
-
-PIPELINES = tuple(PIPELINE_OPTIONS)
-"""Pipelines :func:`discover_trials` knows."""
+__all__ = ["TrialJob", "discover_trials", "twin_jobs", "job_hash", "batch_options"]
 
 _SOURCE = "batch"
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
@@ -68,24 +59,24 @@ class TrialJob:
         Unique within the batch, safe as a folder name (the results go to
         ``out/<trial_id>/``).
     pipeline
-        One of :data:`PIPELINES`.
+        The set-up to run (one of :data:`gaitscope.pipelines.BATCH_SETUPS`).
     subject, condition
         From the file or folder names (module notes); ``""`` when unknown.
     inputs
-        Role → path (``{"trial": …, "static": …}`` for ``analyze``; see module notes).
+        Role → path, or a list of paths (module notes).
     options
-        The pipeline's options, every key of :data:`PIPELINE_OPTIONS` filled in.
+        The set-up's options, every one filled in.
     twin
         For digital-twin jobs, the cohort coordinates the worker generates the trial
-        from (``seed``, ``subject``, ``pattern``, ``repeat``, ``patterns``, ``repeats``);
-        ``None`` for trials on disk.
+        from (``seed``, ``subject``, ``pattern``, ``repeat``, ``patterns``, ``repeats``:
+        :func:`gaitscope.pipelines.twin.cohort_walk`); ``None`` for trials on disk.
     """
 
     trial_id: str
     pipeline: str
     subject: str = ""
     condition: str = ""
-    inputs: Mapping[str, str] = field(default_factory=dict)
+    inputs: Mapping[str, str | list[str]] = field(default_factory=dict)
     options: Mapping[str, Any] = field(default_factory=dict)
     twin: Mapping[str, Any] | None = None
 
@@ -94,44 +85,27 @@ class TrialJob:
         """The file (or folder) a failure is reported against."""
         if self.twin is not None:
             return f"twin:{self.trial_id}"
-        for role in ("trial", "tracks", "pressure", "color"):
+        for role in ("trial", "tracks", "pressure", "color", "keypoints"):
             if role in self.inputs:
-                return str(self.inputs[role])
-        return next(iter(self.inputs.values()), self.trial_id)
+                v = self.inputs[role]
+                return str(v[0] if isinstance(v, list) else v)
+        return str(next(iter(self.inputs.values()), self.trial_id))
 
 
-def _options(pipeline: str, options: Mapping[str, Any]) -> dict[str, Any]:
-    if pipeline not in PIPELINE_OPTIONS:
-        raise InvalidInput(f"unknown pipeline {pipeline!r}; known: {', '.join(PIPELINES)}",
-                           source=_SOURCE, field="pipeline")
-    defaults = PIPELINE_OPTIONS[pipeline]
-    unknown = sorted(set(options) - set(defaults))
-    if unknown:
-        raise InvalidInput(f"unknown option(s) {', '.join(unknown)} for {pipeline}; known: "
-                           f"{', '.join(defaults)}", source=_SOURCE, field="options")
-    out = {**defaults, **options}
-    try:
-        json.dumps(out, sort_keys=True)
-    except TypeError as e:
-        raise InvalidInput(f"options must be JSON values ({e})", source=_SOURCE,
-                           field="options") from None
-    return out
-
-
-def _names(path: Path, root: Path) -> tuple[str, str]:
-    """(subject, condition) of a trial file or folder below ``root``."""
-    from gaitscope.classify.dataset import parse_trial_name
-
-    try:
-        subject, condition, _ = parse_trial_name(path)
-        return subject, condition
-    except InvalidInput:
-        pass
-    rel = path.relative_to(root)
-    folders = rel.parts[:-1] if path.is_file() else rel.parts
-    if not folders:
-        return (path.stem if path.is_file() else path.name), ""
-    return folders[0], folders[1] if len(folders) > 1 else ""
+def batch_options(pipeline: str, options: Mapping[str, Any]) -> dict[str, Any]:
+    """Every option of ``pipeline``'s set-up a batch takes, checked, at its default where
+    not given (plain JSON values, for the job's hash)."""
+    if pipeline not in BATCH_SETUPS:
+        raise InvalidInput(f"unknown set-up {pipeline!r} for a batch; known: "
+                           f"{', '.join(BATCH_SETUPS)}", source=_SOURCE, field="pipeline")
+    setup = SETUPS[pipeline]
+    refused = sorted(k for k in options if k in setup.defaults and not setup.option(k).batch)
+    if refused:
+        raise InvalidInput(f"a batch does not take {', '.join(refused)}", source=_SOURCE,
+                           field=refused[0])
+    full = setup.check_options(options, _SOURCE)
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in full.items()
+            if setup.option(k).batch}
 
 
 def _trial_id(path: Path, root: Path) -> str:
@@ -142,25 +116,8 @@ def _trial_id(path: Path, root: Path) -> str:
     return "__".join(_UNSAFE.sub("-", p) for p in parts)
 
 
-def _excluded(path: Path, exclude: Sequence[Path]) -> bool:
-    return any(path == e or e in path.parents for e in exclude)
-
-
-def _trial_files(root: Path, exclude: Sequence[Path]) -> tuple[list[Path], list[Path]]:
-    """(walking trials, static trials) below ``root``."""
-    files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower()
-                   in (".c3d", ".trc") and not _excluded(p.resolve(), exclude))
-    c3d_stems = {(p.parent, p.stem) for p in files if p.suffix.lower() == ".c3d"}
-    files = [p for p in files if p.suffix.lower() == ".c3d" or (p.parent, p.stem)
-             not in c3d_stems]
-    static = [p for p in files if "static" in p.stem.lower()]
-    return [p for p in files if p not in static], static
-
-
-def _folders(root: Path, exclude: Sequence[Path], required: Sequence[str]) -> list[Path]:
-    candidates = [root, *sorted(p for p in root.rglob("*") if p.is_dir())]
-    return [d for d in candidates if not _excluded(d.resolve(), exclude)
-            and all((d / r).exists() for r in required)]
+def _plain(value: Any) -> str | list[str]:
+    return [str(v) for v in value] if isinstance(value, list) else str(value)
 
 
 def discover_trials(input_dir: str | os.PathLike[str], pipeline: str = "analyze", *,
@@ -177,58 +134,25 @@ def discover_trials(input_dir: str | os.PathLike[str], pipeline: str = "analyze"
     exclude
         Folders to leave out (e.g. the batch's output folder, when it lies inside).
     **options
-        The pipeline's options (:data:`PIPELINE_OPTIONS`).
+        The set-up's options.
 
     Raises
     ------
     InvalidInput
         The folder does not exist, holds no trial, or an option is unknown.
     """
-    opts = _options(pipeline, options)
+    opts = batch_options(pipeline, options)
     root = Path(input_dir)
     if not root.is_dir():
         raise InvalidInput("not a folder", source=root, field="input_dir")
-    skip = [Path(e).resolve() for e in exclude]
-    jobs: list[TrialJob] = []
-    if pipeline == "analyze":
-        walks, statics = _trial_files(root, skip)
-        static_of: dict[str, str] = {}
-        for s in statics:
-            static_of.setdefault(_names(s, root)[0], str(s))
-        for f in walks:
-            subject, condition = _names(f, root)
-            inputs = {"trial": str(f)}
-            if subject in static_of:
-                inputs["static"] = static_of[subject]
-            jobs.append(TrialJob(_trial_id(f, root), pipeline, subject, condition, inputs,
-                                 opts))
-    else:
-        layouts = {"mocap": ("calibration.toml",), "rgbd": ("rgb", "depth", "camera.toml",
-                                                           "keypoints"),
-                   "walkway": ("pressure.asf", "camera.toml", "frame_corners.json",
-                               "keypoints")}
-        for d in _folders(root, skip, layouts[pipeline]):
-            inputs = {name.split(".")[0]: str(d / name) for name in layouts[pipeline]}
-            if pipeline == "mocap":
-                tracks = next((d / n for n in ("markers.npz", "tracks.npz")
-                               if (d / n).is_file()), None)
-                if tracks is None:
-                    continue
-                inputs = {"calibration": str(d / "calibration.toml"), "tracks": str(tracks)}
-                if (d / "drop.npz").is_file():
-                    inputs["drop"] = str(d / "drop.npz")
-            elif pipeline == "rgbd":
-                inputs["color"] = inputs.pop("rgb")
-                if (d / "map.npz").is_file():
-                    inputs["map"] = str(d / "map.npz")
-                elif (d / "map_frames" / "poses.txt").is_file():
-                    inputs["map_frames"] = str(d / "map_frames")
-            subject, condition = _names(d, root)
-            jobs.append(TrialJob(_trial_id(d, root), pipeline, subject, condition, inputs,
-                                 opts))
+    jobs = []
+    for path, inputs in SETUPS[pipeline].find_trials(root, [Path(e) for e in exclude]):
+        subject, condition = subject_of(path, root)
+        jobs.append(TrialJob(_trial_id(path, root), pipeline, subject, condition,
+                             {k: _plain(v) for k, v in inputs.items()}, opts))
     if not jobs:
-        raise InvalidInput(f"no {pipeline} trials found (see gaitscope.batch.jobs for the "
-                           "layouts)", source=root, field="input_dir")
+        raise InvalidInput(f"no {pipeline} trials found (see gaitscope batch {pipeline} "
+                           "--help for the layout)", source=root, field="input_dir")
     ids = [j.trial_id for j in jobs]
     if len(set(ids)) != len(ids):                     # pragma: no cover - ids are paths
         raise InvalidInput("two trials map to one id", source=root, field="trial_id")
@@ -239,11 +163,11 @@ def twin_jobs(n_subjects: int, *, seed: int = 0, patterns: Sequence[str] = ("nor
               repeats: int = 1, **options: Any) -> list[TrialJob]:
     """``analyze`` jobs whose trials the digital twin generates on the worker.
 
-    Subject ``s`` is :func:`gaitscope.sim.cohort.cohort` with one subject, these
-    ``patterns`` and ``repeats``, seeded ``[seed, s]``: the same job always gives the
-    same trial, whichever worker runs it.  A worker generating repeat ``k`` of pattern
-    ``p`` also draws (and discards) the subject's trials before it, so keep
-    ``len(patterns) * repeats`` small; subjects scale freely.
+    Subject ``s`` is the twin cohort of one subject with these ``patterns`` and
+    ``repeats``, seeded ``[seed, s]`` (:func:`gaitscope.pipelines.twin.cohort_walk`): the
+    same job always gives the same trial, whichever worker runs it.  A worker generating
+    repeat ``k`` of pattern ``p`` also draws (and discards) the subject's trials before
+    it, so keep ``len(patterns) * repeats`` small; subjects scale freely.
 
     Parameters
     ----------
@@ -254,22 +178,20 @@ def twin_jobs(n_subjects: int, *, seed: int = 0, patterns: Sequence[str] = ("nor
     **options
         ``analyze`` options.
     """
-    from gaitscope.sim.patterns import PATTERNS
-
     unknown = [p for p in patterns if p not in PATTERNS]
     if n_subjects < 1 or repeats < 1 or unknown or not patterns:
         raise InvalidInput(f"need n_subjects >= 1, repeats >= 1 and patterns from {PATTERNS}",
                            source=_SOURCE, field="twin")
-    opts = _options("analyze", options)
+    opts = batch_options("analyze", options)
     width = max(2, len(str(n_subjects)))
     jobs = []
     for s in range(n_subjects):
-        subject = f"S{s + 1:0{width}d}"
+        subject = subject_id(s, width=width)
         for p in patterns:
             for r in range(repeats):
                 twin = {"seed": int(seed), "subject": s, "pattern": p, "repeat": r,
                         "patterns": list(patterns), "repeats": int(repeats)}
-                jobs.append(TrialJob(f"{subject}_{p}_{r + 1:02d}", "analyze", subject, p, {},
+                jobs.append(TrialJob(trial_name(subject, p, r), "analyze", subject, p, {},
                                      opts, twin))
     return jobs
 
@@ -328,5 +250,7 @@ def job_hash(job: TrialJob) -> str:
                          "twin": None if job.twin is None else dict(job.twin),
                          "roles": sorted(job.inputs)}, sort_keys=True).encode())
     for role in sorted(job.inputs):
-        _feed_path(h, role, Path(job.inputs[role]))
+        value = job.inputs[role]
+        for k, path in enumerate(value if isinstance(value, list) else [value]):
+            _feed_path(h, role if not isinstance(value, list) else f"{role}[{k}]", Path(path))
     return h.hexdigest()

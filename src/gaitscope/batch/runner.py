@@ -3,12 +3,12 @@
 :func:`run_batch` submits one Dask task per trial (:func:`~gaitscope.batch.tasks.
 run_job`), collects outcomes as they complete, and writes into the output folder:
 
-- ``<trial_id>/`` per trial (atomically; with ``batch.json``);
+- ``<trial_id>/`` per trial (a result folder published whole, with ``batch.json``);
 - ``cohort.csv`` and ``cohort.parquet``: one row per trial done or skipped;
 - ``failures.csv``: ``trial_id, source, error`` of every failed trial (header only
   when none failed).
 
-Folders a killed earlier run left (``<trial_id>.tmp-*``, ``.old-*``) are removed before
+Folders a killed earlier run left (``.<trial_id>.tmp-*``, ``.old-*``) are removed before
 and after the batch (:func:`~gaitscope.batch.tasks.remove_stale`).  One output folder
 takes one batch at a time: two batches writing into it at once may remove each other's
 temporary folders.
@@ -21,8 +21,6 @@ One bad trial never stops the batch.  Bad input (a
 
 from __future__ import annotations
 
-import csv
-import io as _stdio
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -32,12 +30,11 @@ from typing import Any
 
 from gaitscope.batch.jobs import TrialJob
 from gaitscope.batch.tasks import TrialOutcome, one_line, remove_stale, run_job
+from gaitscope.cluster import client as make_client
 from gaitscope.errors import InvalidInput
+from gaitscope.results.cohort import write_cohort_table, write_failures
 
-__all__ = ["BatchResult", "run_batch", "FAILURES_FILE"]
-
-FAILURES_FILE = "failures.csv"
-"""The failure list inside the output folder."""
+__all__ = ["BatchResult", "run_batch"]
 
 ProgressCallback = Callable[[int, int, TrialOutcome], None]
 
@@ -116,19 +113,6 @@ def _distributed(client: Any, jobs: Sequence[TrialJob], out: Path, retries: int,
         report(outcome)
 
 
-def _write_failures(failed: Sequence[TrialOutcome], out: Path) -> Path:
-    from gaitscope.io.files import atomic_path
-
-    buf = _stdio.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["trial_id", "source", "error"])
-    for o in sorted(failed, key=lambda o: o.trial_id):
-        w.writerow([o.trial_id, o.source, o.error])
-    with atomic_path(out / FAILURES_FILE) as tmp:
-        tmp.write_text(buf.getvalue(), encoding="utf-8")
-    return out / FAILURES_FILE
-
-
 def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
               client: Any = None, scheduler: str | None = None, n_workers: int | None = None,
               retries: int = 1, serial: bool = False, force: bool = False,
@@ -185,16 +169,13 @@ def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
     elif client is not None:
         _distributed(client, jobs, out, retries, force, report)
     else:
-        from gaitscope.batch.cluster import client as make_client
-
         with make_client(scheduler, n_workers=n_workers) as c:
             _distributed(c, jobs, out, retries, force, report)
     remove_stale(out, ids)                        # left by a worker lost mid-trial
     result = BatchResult([by_id[i] for i in ids])
     if table:
-        from gaitscope.batch.table import write_cohort_table
-
-        result.files = [*write_cohort_table(result.rows, out),
-                        _write_failures(result.failed, out)]
+        failed = [{"trial_id": o.trial_id, "source": o.source, "error": o.error}
+                  for o in result.failed]
+        result.files = [*write_cohort_table(result.rows, out), write_failures(failed, out)]
     result.elapsed_s = time.perf_counter() - t0
     return result

@@ -20,7 +20,6 @@ from gaitscope._lazy import lazy_exports
 _EXPORTS = {
     "AngleHistogram": "gaitscope.classify.features",
     "BiLSTMClassifier": "gaitscope.classify.bilstm",
-    "EST_PIPELINE": "gaitscope.classify.est",
     "FOUR_CLASSES": "gaitscope.classify.dataset",
     "Fold": "gaitscope.classify.protocols",
     "GaitDataset": "gaitscope.classify.dataset",
@@ -34,24 +33,19 @@ _EXPORTS = {
     "angle_histograms": "gaitscope.classify.features",
     "build_dataset": "gaitscope.classify.dataset",
     "dask_client": "gaitscope.classify.protocols",
-    "diagonal_rig": "gaitscope.classify.est",
     "evaluate": "gaitscope.classify.protocols",
     "folder_dataset": "gaitscope.classify.dataset",
     "gait_cycles": "gaitscope.classify.features",
     "load_model": "gaitscope.classify.persist",
     "make_method": "gaitscope.classify.methods",
     "method_input": "gaitscope.classify.methods",
-    "parse_trial_name": "gaitscope.classify.dataset",
     "protocol_folds": "gaitscope.classify.protocols",
-    "reconstruct_markerless": "gaitscope.classify.est",
     "sample_features": "gaitscope.classify.dataset",
     "save_model": "gaitscope.classify.persist",
     "seven_angles": "gaitscope.classify.baselines",
     "split_cycles": "gaitscope.classify.features",
     "stack_cycles": "gaitscope.classify.features",
     "step_features": "gaitscope.classify.baselines",
-    "twin_datasets": "gaitscope.classify.dataset",
-    "twin_est_motion": "gaitscope.classify.est",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -8,15 +8,14 @@ One :class:`GaitDataset` holds, per sample (one walking trial):
 - ``seven`` — ref. [11]'s seven angles, cycle-stacked the same way (BiLSTM-[11]);
 - ``steps`` — ref. [7]'s gait features ``(3,)`` (SVM-[7]).
 
-:func:`build_dataset` makes one from motions and events, :func:`twin_datasets` from the
-twin's cohort (GT: true joints and true events; EST: :func:`~gaitscope.classify.est.
-twin_est_motion` and events detected on it by :class:`~gaitscope.gait.events.ZeniEvents`).
+:func:`build_dataset` makes one from motions and events, :func:`folder_dataset` from a
+folder of C3D trials named as a cohort's (:mod:`gaitscope.naming`); the twin's cohort
+sets are built by :func:`gaitscope.pipelines.twin.twin_datasets`.
 """
 
 from __future__ import annotations
 
 import os
-import re
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -24,20 +23,20 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitscope import io
 from gaitscope.classify.baselines import seven_angles, step_features
 from gaitscope.classify.features import gait_cycles, stack_cycles
 from gaitscope.data import Events, Motion, Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.gait.events import ZeniEvents
 from gaitscope.kinematics.features import segment_angles
+from gaitscope.naming import parse_trial_name
 
-__all__ = ["GaitDataset", "FOUR_CLASSES", "sample_features", "build_dataset", "twin_datasets",
-           "parse_trial_name", "folder_dataset"]
+__all__ = ["GaitDataset", "FOUR_CLASSES", "sample_features", "build_dataset",
+           "folder_dataset"]
 
 FOUR_CLASSES = ("normal", "in_toeing", "out_toeing", "drop_foot")
 """The four patterns of seed 001, Table IV."""
-
-_NAME = re.compile(r"^(?P<subject>[^_]+)_(?P<pattern>.+)_(?P<repeat>\d+)$")
-
 
 @dataclass(frozen=True, eq=False)
 class GaitDataset:
@@ -193,59 +192,6 @@ def build_dataset(items: Iterable[tuple[Motion, Events, str, str, str]], *, sour
                        np.array(ys), np.array(subs), np.array(ids), source, tuple(dropped))
 
 
-def twin_datasets(n_subjects: int = 16, patterns: Sequence[str] | None = None,
-                  repeats: int = 8, *, seed: int = 0, est: bool = True,
-                  on_item: Callable[[], None] | None = None
-                  ) -> tuple[GaitDataset, GaitDataset | None]:
-    """GT and EST data sets of the twin's recognition cohort (seed 001 §III.A).
-
-    Parameters
-    ----------
-    n_subjects, patterns, repeats
-        Cohort design (default 16 × the six patterns × 8).
-    seed
-        Seed of the cohort; the detector of trial ``k`` draws from
-        ``default_rng([seed, k])``.
-    est
-        Also build the EST set (:func:`~gaitscope.classify.est.twin_est_motion`).
-    on_item
-        Called after each trial.
-
-    Returns
-    -------
-    gt, est
-        ``est`` is None when not asked for.
-    """
-    from gaitscope.classify.est import EST_PIPELINE, diagonal_rig, twin_est_motion
-    from gaitscope.gait.events import ZeniEvents
-    from gaitscope.sim.cohort import cohort
-    from gaitscope.sim.patterns import PATTERNS
-
-    rig = diagonal_rig()
-    gt_items, est_items = [], []
-    for k, item in enumerate(cohort(n_subjects, patterns or PATTERNS, repeats, seed=seed)):
-        t, sub = item.trial, f"S{item.subject + 1:02d}"
-        name = f"{sub}_{item.pattern}_{item.repeat + 1:02d}"
-        gt_items.append((t.motion, t.events, item.pattern, sub, name))
-        if est:
-            m = twin_est_motion(t, rng=np.random.default_rng([seed, k]), rig=rig)
-            est_items.append((m, ZeniEvents().detect(m).events_, item.pattern, sub, name))
-        if on_item is not None:
-            on_item()
-    gt = build_dataset(gt_items, source="GT (twin truth: true joints, true events)")
-    e = build_dataset(est_items, source=f"EST ({EST_PIPELINE}; Zeni events)") if est else None
-    return gt, e
-
-
-def parse_trial_name(path: str | os.PathLike[str]) -> tuple[str, str, int]:
-    """``(subject, pattern, repeat)`` of a cohort file name like ``S01_in_toeing_03.c3d``."""
-    m = _NAME.match(Path(path).stem)
-    if m is None:
-        raise InvalidInput("expected a name like S01_normal_01.c3d (subject_pattern_repeat)",
-                           source=path, field="file name")
-    return m["subject"], m["pattern"], int(m["repeat"])
-
-
 def folder_dataset(folder: str | os.PathLike[str], *, labelled: bool = True,
                    on_item: Callable[[], None] | None = None, **options) -> GaitDataset:
     """Data set of a folder of C3D trials (as ``gaitscope simulate --scene cohort`` writes).
@@ -256,9 +202,6 @@ def folder_dataset(folder: str | os.PathLike[str], *, labelled: bool = True,
     ``folder`` may also be one C3D file.  With ``labelled=False`` a name that does not
     parse gets the label ``""`` and its stem as subject (for prediction).
     """
-    from gaitscope import io
-    from gaitscope.gait.events import ZeniEvents
-
     folder = Path(folder)
     files = sorted(folder.glob("*.c3d")) if folder.is_dir() else \
         [folder] if folder.suffix.lower() == ".c3d" and folder.is_file() else []

@@ -11,7 +11,7 @@
 :func:`evaluate` reports the accuracy mean ± SD over the runs and the confusion
 matrix summed over them.  Folds are independent and run serially in-process, or on a
 Dask cluster when a ``distributed.Client`` is given (:func:`dask_client` makes one; it is
-:func:`gaitscope.batch.cluster.dask_client`, the cluster helper the batch runner uses, so
+:func:`gaitscope.cluster.dask_client`, the cluster helper the batch runner uses, so
 folds and trials can share one cluster).
 """
 
@@ -25,7 +25,7 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.metrics import confusion_matrix
 
-from gaitscope.batch.cluster import dask_client
+from gaitscope.cluster import dask_client
 from gaitscope.errors import InvalidInput
 
 __all__ = ["PROTOCOLS", "Fold", "ProtocolResult", "protocol_folds", "evaluate", "dask_client"]

@@ -41,9 +41,11 @@ def matrix_to_rodrigues(R: np.ndarray) -> np.ndarray:
     return rvec.reshape(3)
 
 
+@dataclass(frozen=True, eq=False)
 class PoseSequence:
-    """What every per-frame pose sequence derives from its world → camera ``R (F, 3, 3)``
-    and ``t (F, 3)`` (a camera path of the twin, a localized trajectory)."""
+    """Per-frame world → camera poses ``R (F, 3, 3)`` and ``t (F, 3)`` (NaN where
+    unknown), and what derives from them; a camera path of the twin and a localized
+    trajectory add their own fields."""
 
     R: np.ndarray
     t: np.ndarray

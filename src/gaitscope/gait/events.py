@@ -44,7 +44,7 @@ from gaitscope.gait._signals import (
 )
 
 __all__ = ["ZeniEvents", "OConnorEvents", "ContactEvents", "EventMatch", "foot_points",
-           "match_events", "progression_xy"]
+           "match_events", "progression_xy", "with_foot_stand_ins"]
 
 
 class ZeniEvents:
@@ -257,3 +257,29 @@ class OConnorEvents:
 
 
 # --- contact ------------------------------------------------------------------------
+
+
+def with_foot_stand_ins(motion: Motion) -> tuple[Motion, bool]:
+    """``motion`` with what event detection needs from a pose model without foot points.
+
+    Pose models without feet (COCO-17, COCO-18) get heel and toe points at the ankle,
+    so that gait events can be detected from the ankles (the ankle's most anterior and
+    posterior positions relative to the pelvis stand in for the heel's and the toe's,
+    Zeni 2008; expect later heel strikes and earlier toe offs than from feet).  A
+    missing ``mid_hip`` is the hips' midpoint.
+
+    Returns
+    -------
+    motion, stand_in
+        The completed motion, and whether foot stand-ins were added (the ankle angle
+        is then not measured).
+    """
+    m = motion
+    if "mid_hip" not in m and "hip_l" in m and "hip_r" in m:   # the pelvis, for events
+        m = m.with_points(((m["hip_l"] + m["hip_r"]) / 2)[:, None], ["mid_hip"])
+    feet = [f"{p}_{s}" for p in ("heel", "toe") for s in "lr"]
+    if all(n in m for n in feet) or not all(f"ankle_{s}" in m for s in "lr"):
+        return m, False
+    add = [n for n in feet if n not in m]
+    pos = np.stack([m[f"ankle_{n[-1]}"] for n in add], axis=1)
+    return m.with_points(pos, add), True

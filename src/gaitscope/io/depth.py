@@ -23,8 +23,10 @@ import numpy as np
 
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_path, existing_file, reading
+from gaitscope.io.video import image_files, read_frames
 
 __all__ = [
+    "read_rgbd_frames",
     "read_depth_png",
     "read_depth_raw",
     "write_depth_png",
@@ -265,3 +267,21 @@ def _as_u16(depth: np.ndarray) -> np.ndarray:
         raise InvalidInput(f"values must lie in [0, 65535], found {a.min()}..{a.max()}",
                            source=where, field="depth_u16")
     return a.astype(np.uint16)
+
+
+def read_rgbd_frames(color_dir: str | os.PathLike[str], depth_dir: str | os.PathLike[str], *,
+                     depth_scale: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
+    """A recording's colour ``(F, H, W, 3)`` uint8 and depth ``(F, H, W)`` float32 metres
+    from two folders of numbered images (16-bit depth PNGs, ``depth_scale`` units per
+    metre), matched by order; different counts or sizes are one clear error."""
+    colors = read_frames(color_dir)
+    files = image_files(depth_dir, "*.png")
+    if len(files) != len(colors):
+        raise InvalidInput(f"{len(files)} depth frames for {len(colors)} colour frames",
+                           source=depth_dir, field="frames")
+    depths = np.stack([read_depth_png(f, scale=depth_scale).astype(np.float32) for f in files])
+    if depths.shape[1:] != colors.shape[1:3]:
+        raise InvalidInput(f"depth frames are {depths.shape[2]}×{depths.shape[1]}, colour "
+                           f"{colors.shape[2]}×{colors.shape[1]}: register the depth to the "
+                           "colour camera first", source=depth_dir, field="size")
+    return colors, depths

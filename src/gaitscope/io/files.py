@@ -14,7 +14,8 @@ from pathlib import Path
 
 from gaitscope.errors import GaitscopeError, InvalidInput
 
-__all__ = ["reading", "atomic_path", "atomic_dir", "existing_file", "length_scale"]
+__all__ = ["reading", "atomic_path", "atomic_dir", "atomic_text", "existing_file",
+           "length_scale", "honour_umask"]
 
 # Exceptions a parser may raise on malformed bytes; all become InvalidInput.
 _PARSE_ERRORS = (ValueError, KeyError, IndexError, TypeError, UnicodeError, struct.error,
@@ -72,6 +73,27 @@ def reading(path: str | os.PathLike[str], fmt: str) -> Iterator[None]:
         raise InvalidInput(f"not a valid {fmt} file ({detail})", source=path) from None
 
 
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux tells it."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)                         # elsewhere: read by setting it back
+    os.umask(mask)
+    return mask
+
+
+def honour_umask(path: str | os.PathLike[str], *, directory: bool = False) -> None:
+    """Give ``path`` the permissions a plain ``open`` (or ``mkdir``) would have: the
+    temporary files and folders that atomic writes rename into place are created
+    private (0600 / 0700), which would keep colleagues on a shared drive out."""
+    os.chmod(path, (0o777 if directory else 0o666) & ~_umask())
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only on success.
@@ -89,6 +111,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        if tmp_path.exists():
+            honour_umask(tmp_path)
         os.replace(tmp_path, target)
     finally:
         if tmp_path.exists():
@@ -109,6 +133,8 @@ def atomic_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
         yield tmp
+        for p in (tmp, *tmp.rglob("*")):
+            honour_umask(p, directory=p.is_dir())
         if target.exists():
             old = target.with_name(f".{target.name}.old")
             os.replace(target, old)
@@ -119,3 +145,10 @@ def atomic_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def atomic_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`atomic_path`); returns it."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)

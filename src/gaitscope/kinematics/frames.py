@@ -44,6 +44,7 @@ __all__ = [
     "to_body_frame",
     "canonical_transform",
     "rotation_onto_z",
+    "z_up",
 ]
 
 FOOT_POINTS: tuple[str, ...] = ("heel_l", "toe_l", "heel_r", "toe_r")
@@ -344,3 +345,35 @@ def rotation_onto_z(up: Sequence[float]) -> tuple[np.ndarray, float]:
     if s < 1e-12:                      # already up, or exactly down (turn about x)
         return (np.eye(3), 0.0) if c > 0 else (np.diag([1.0, -1.0, -1.0]), np.pi)
     return Rotation.from_rotvec(axis / s * angle).as_matrix(), angle
+
+
+def z_up(motion: Motion) -> Motion:
+    """``motion`` turned so that up is +z (gaitscope's lab frame), if it is not already.
+
+    OpenSim and OpenCap files put up along +y.  Up is taken as the axis along which the
+    hips (or pelvis markers) lie furthest from the feet, on average; its sign from the
+    same vector.  A motion without such points, or without a frame that shows both, is
+    returned as it is.
+    """
+    m = motion
+    high = [n for n in ("mid_hip", "hip_l", "hip_r", "neck") if n in m]
+    low = [n for n in ("heel_l", "heel_r", "ankle_l", "ankle_r", "toe_l", "toe_r") if n in m]
+    if not high or not low:
+        return m
+    hi = m.positions[:, [m.index(n) for n in high]].reshape(-1, 3)
+    lo = m.positions[:, [m.index(n) for n in low]].reshape(-1, 3)
+    hi, lo = hi[np.isfinite(hi).all(axis=1)], lo[np.isfinite(lo).all(axis=1)]
+    if not len(hi) or not len(lo):
+        return m
+    d = hi.mean(axis=0) - lo.mean(axis=0)
+    axis = int(np.argmax(np.abs(d)))
+    if axis == 2 and d[2] > 0:
+        return m
+    up = np.zeros(3)
+    up[axis] = np.sign(d[axis])
+    # rotation taking ``up`` to +z, keeping the first remaining axis as x
+    x = np.zeros(3)
+    x[0 if axis != 0 else 1] = 1.0
+    y = np.cross(up, x)
+    R = np.stack([x, y, up])                     # rows: new x, y, z in old coordinates
+    return m.transform(R, np.zeros(3))

@@ -35,9 +35,10 @@ from gaitscope.data.subject import SUBJECT_PARAMETERS
 from gaitscope.data.trial import Trial
 from gaitscope.errors import CalibrationError, InvalidInput
 from gaitscope.kinematics import _pig_geometry as geo
-from gaitscope.skeleton import PIG_ANGLE_COMPONENTS, PIG_MARKERS
+from gaitscope.skeleton import PIG_ANGLE_COMPONENTS, PIG_MARKERS, pig_label
 
-__all__ = ["PlugInGait", "PIG_OUTPUTS", "JOINT_CENTRES"]
+__all__ = ["PlugInGait", "PIG_OUTPUTS", "JOINT_CENTRES", "PIG_MARKERS_NEEDED",
+           "has_pig_markers"]
 
 PIG_OUTPUTS: tuple[str, ...] = tuple(
     f"{s}{j}Angles" for j in ("Pelvis", "Hip", "Knee", "Ankle", "FootProgress") for s in "LR")
@@ -352,3 +353,19 @@ class PlugInGait:
             ok = np.isfinite(deg[:, k])
             deg[ok, k] = np.unwrap(deg[ok, k], period=360.0)
         return Angles(deg, tuple(names), rate_hz=walk.motion.rate_hz, t0_s=walk.motion.t0_s)
+
+
+PIG_MARKERS_NEEDED = ("LASI", "RASI", "LTHI", "RTHI", "LKNE", "RKNE", "LTIB", "RTIB", "LANK",
+                      "RANK", "LTOE", "RTOE")
+"""Markers whose presence selects the Plug-in-Gait model."""
+
+
+def has_pig_markers(trial: Trial) -> bool:
+    """Whether the Plug-in-Gait lower-body markers (:data:`PIG_MARKERS_NEEDED`) are
+    there, and seen together in some frame."""
+    m = trial.motion
+    index = {pig_label(n): i for i, n in enumerate(m.names)}
+    if not all(k in index for k in PIG_MARKERS_NEEDED):
+        return False
+    cols = [index[k] for k in PIG_MARKERS_NEEDED]
+    return bool(np.isfinite(m.positions[:, cols]).all(axis=(1, 2)).any())

@@ -44,7 +44,8 @@ from gaitscope.errors import InvalidInput
 from gaitscope.kinematics.features import segment_vectors
 from gaitscope.kinematics.frames import body_frame, floor_normal_of
 
-__all__ = ["sagittal_angles_seed002", "clinical_sagittal_angles", "one_side_sagittal_angles"]
+__all__ = ["sagittal_angles_seed002", "clinical_sagittal_angles", "one_side_sagittal_angles",
+           "sees_both_hips"]
 
 _SIDES = ("l", "r")
 
@@ -220,3 +221,11 @@ def one_side_sagittal_angles(motion: Motion, *, up: Sequence[float] = (0.0, 0.0,
         cols += [thigh, _wrap(thigh - shank), _wrap(foot - shank)]
     return Angles(np.degrees(np.column_stack(cols)), tuple(names), motion.rate_hz,
                   t0_s=motion.t0_s)
+
+
+def sees_both_hips(motion: Motion) -> bool:
+    """Whether some frame shows both hip joint centres (else the capture is one-sided,
+    as seed 002's cameras on one side of the walk: :func:`one_side_sagittal_angles`)."""
+    if "hip_l" not in motion or "hip_r" not in motion:
+        return False
+    return bool(np.isfinite(motion["hip_l"] + motion["hip_r"]).all(axis=1).any())

@@ -1,37 +1,67 @@
-"""The gait-analysis job: one trial in, the numbers a gait lab reports out.
+"""The analysis of a 3D trial: one walk in, the numbers a gait lab reports out.
 
-Steps: read the trial (C3D or TRC); optionally low-pass the markers; joint angles — a
+Steps (:func:`analyze_trial`): canonical joint names and z up for joint-centre trials;
+optional gap filling and low-pass of the trajectories; joint angles — a
 Plug-in-Gait-style model when the PiG lower-body markers are there (calibrated on the
-static trial when one is given), otherwise clinical sagittal angles from joint
-centres (e.g. a markerless or simulated skeleton); heel strikes and toe offs (Zeni et
-al. 2008, refined); gait cycles normalised to 0–100 %; spatiotemporal parameters,
-bone lengths, and the Gait Profile Score against the normal band.
+static trial when one is given), otherwise clinical sagittal angles from joint centres
+(both hips seen) or of the one leg a side camera sees; heel strikes and toe offs (Zeni
+et al. 2008, refined), compared with the file's own when it has them; gait cycles
+normalised to 0–100 %; spatiotemporal parameters, bone lengths, and the Gait Profile
+Score against the normal band.
 
-:func:`write_analysis` writes angles (CSV, MOT), a C3D that keeps the markers, puts
-the events in the EVENT group and the angles as Plug-in-Gait-named points
-(``LKneeAngles`` …), events (CSV), cycles (CSV), parameters (JSON and CSV).
+Its result folder (:func:`write_analysis`) holds the angles (CSV, MOT), a C3D that keeps
+the markers and puts the events in its EVENT group and the angles as
+Plug-in-Gait-named points (``LKneeAngles`` …), the events, the cycles and the
+parameters (JSON and CSV).  The camera set-ups analyse their 3D trial with the same
+function and write the same files beside their own.
 """
 
 from __future__ import annotations
 
-import csv
-import io as _stdio
-import json
 import os
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gaitscope.data import Angles, Trial
+from gaitscope import io
+from gaitscope.data import SUBJECT_PARAMETERS, Angles, Events, Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import butterworth, fill_gaps
+from gaitscope.gait.cycles import segment_cycles
+from gaitscope.gait.events import ZeniEvents, match_events, with_foot_stand_ins
+from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
+from gaitscope.gait.parameters import SpatioTemporal, bone_lengths, spatiotemporal
+from gaitscope.kinematics.frames import z_up
+from gaitscope.kinematics.pig import PlugInGait, has_pig_markers
+from gaitscope.kinematics.sagittal import (
+    clinical_sagittal_angles,
+    one_side_sagittal_angles,
+    sees_both_hips,
+)
+from gaitscope.naming import subject_of
+from gaitscope.pipelines.setup import (
+    Input,
+    Option,
+    Output,
+    Setup,
+    Summary,
+    SummaryTable,
+    default_of,
+)
+from gaitscope.results import ResultFolder, write_cycles, write_events, write_parameters
+from gaitscope.results.layout import ANALYSIS_C3D, ANGLES_CSV, ANGLES_MOT
+from gaitscope.skeleton import pose_model_labels_to_canonical
 
-__all__ = ["Analysis", "analyze_trial", "write_analysis", "PIG_MARKERS_NEEDED"]
+__all__ = ["Analysis", "analyze_trial", "write_analysis", "analysis_row", "analysis_summary",
+           "measurements_from", "SETUP"]
 
-PIG_MARKERS_NEEDED = ("LASI", "RASI", "LTHI", "RTHI", "LKNE", "RKNE", "LTIB", "RTIB", "LANK",
-                      "RANK", "LTOE", "RTOE")
-"""Markers whose presence selects the Plug-in-Gait model."""
+_SOURCE = "analyze"
+_METRICS = ("stride_length_m", "step_length_m", "stride_time_s", "stance_pct",
+            "double_support_pct", "step_width_m")
+"""Per-side parameters of the summary table and the cohort row."""
 
 
 @dataclass
@@ -43,117 +73,49 @@ class Analysis:
     trial
         The input trial with the computed ``angles`` and detected ``events``.
     model
-        ``"plug-in-gait"`` or ``"joint-centres"``.
+        ``"plug-in-gait"``, ``"joint-centres"`` or ``"one-side-sagittal"``.
     cycles
         Side → ``(cycles (n, 101, angles), names)``.
     parameters
-        The :class:`~gaitscope.gait.parameters.SpatioTemporal` result.
+        The spatiotemporal parameters.
     bone_lengths_m
         Segment → ``(mean, sd)`` in metres (joint-centre models only).
     gps
         Side → ``(gps_deg, {variable: gvs_deg})`` (Baker et al. 2009).
     event_check
-        When the file held events: kind → median absolute error (s) of the detected
-        events against them, and counts.
+        When the file held events: kind → median absolute error (ms) of the detected
+        events against them, and counts missed and false.
     gaps_filled
-        Point → frames filled by the gap filling (``max_gap_s``); empty without it.
+        Point → frames filled by the gap filling; empty without it.
     """
 
     trial: Trial
     model: str
     cycles: dict[str, tuple[np.ndarray, tuple[str, ...]]] = field(default_factory=dict)
-    parameters: Any = None
+    parameters: SpatioTemporal | None = None
     bone_lengths_m: dict[str, tuple[float, float]] = field(default_factory=dict)
     gps: dict[str, tuple[float, dict[str, float]]] = field(default_factory=dict)
     event_check: dict[str, float] = field(default_factory=dict)
     gaps_filled: dict[str, int] = field(default_factory=dict)
 
 
-def _has_pig_markers(trial: Trial) -> bool:
-    """The Plug-in-Gait markers are there, and seen together in some frame."""
-    from gaitscope.skeleton import pig_label
-
+# -- the analysis ------------------------------------------------------------------------
+def _joint_centres(trial: Trial) -> tuple[Trial, bool]:
+    """A joint-centre trial (markerless, OpenSim, the twin) with canonical names, z up,
+    and the pelvis and feet the event detector needs; whether feet were stood in."""
     m = trial.motion
-    index = {pig_label(n): i for i, n in enumerate(m.names)}
-    if not all(k in index for k in PIG_MARKERS_NEEDED):
-        return False
-    cols = [index[k] for k in PIG_MARKERS_NEEDED]
-    return bool(np.isfinite(m.positions[:, cols]).all(axis=(1, 2)).any())
+    names = pose_model_labels_to_canonical(m.names)
+    if names != m.names:
+        m = m.rename(dict(zip(m.names, names, strict=True)))
+    m, stand_in = with_foot_stand_ins(z_up(m))
+    return trial.replace(motion=m), stand_in
 
 
-def _both_hips(motion) -> bool:
-    return all(n in motion and np.isfinite(motion[n]).all(axis=1).any()
-               for n in ("hip_l", "hip_r")) and bool(
-        np.isfinite(motion["hip_l"] + motion["hip_r"]).all(axis=1).any())
-
-
-def canonical_joints(trial: Trial) -> Trial:
-    """``trial`` with pose-model joint labels (BODY_25, COCO, MediaPipe: ``RHip``,
-    ``LHeel``, ``midHip`` … as OpenPose and OpenCap write them) renamed to canonical
-    names; a trial that has no such labels is returned as it is."""
-    from gaitscope.skeleton import KEYPOINT_MODELS
-
-    table = {label.lower(): name for model in KEYPOINT_MODELS.values()
-             for label, name in model.items()}
-    names = trial.motion.names
-    renamed = tuple(table.get(n.lower(), n) for n in names)
-    if renamed == names or len(set(renamed)) != len(renamed):
-        return trial
-    return trial.replace(motion=trial.motion.rename(dict(zip(names, renamed, strict=True))))
-
-
-def z_up(trial: Trial) -> Trial:
-    """``trial`` turned so that up is +z (gaitscope's lab frame), if it is not already.
-
-    OpenSim and OpenCap files put up along +y.  Up is taken as the axis along which the
-    hips (or pelvis markers) lie furthest from the feet, on average; its sign from the
-    same vector.  A trial without such points is returned as it is.
-    """
-    m = trial.motion
-    high = [n for n in ("mid_hip", "hip_l", "hip_r", "neck") if n in m]
-    low = [n for n in ("heel_l", "heel_r", "ankle_l", "ankle_r", "toe_l", "toe_r") if n in m]
-    if not high or not low:
-        return trial
-    d = np.nanmean(m.positions[:, [m.index(n) for n in high]], axis=(0, 1)) - \
-        np.nanmean(m.positions[:, [m.index(n) for n in low]], axis=(0, 1))
-    axis = int(np.nanargmax(np.abs(d)))
-    if axis == 2 and d[2] > 0:
-        return trial
-    up = np.zeros(3)
-    up[axis] = np.sign(d[axis])
-    # rotation taking ``up`` to +z, keeping the first remaining axis as x
-    x = np.zeros(3)
-    x[0 if axis != 0 else 1] = 1.0
-    y = np.cross(up, x)
-    R = np.stack([x, y, up])                     # rows: new x, y, z in old coordinates
-    return trial.replace(motion=m.transform(R, np.zeros(3)))
-
-
-def _stand_in_feet(trial: Trial) -> tuple[Trial, bool]:
-    """Pose models without foot points (COCO-17, COCO-18) get heel and toe points at the
-    ankle, so that gait events can be detected from the ankles (the ankle's most
-    anterior and posterior positions relative to the pelvis stand in for the heel's and
-    the toe's, Zeni 2008; expect later heel strikes and earlier toe offs than from
-    feet); the ankle angle is then not computed.  A missing ``mid_hip`` is the hips'
-    midpoint.  Returns the trial and whether foot stand-ins were added."""
-    m = trial.motion
-    if "mid_hip" not in m and "hip_l" in m and "hip_r" in m:   # the pelvis, for events
-        m = m.with_points(((m["hip_l"] + m["hip_r"]) / 2)[:, None], ["mid_hip"])
-        trial = trial.replace(motion=m)
-    feet = [f"{p}_{s}" for p in ("heel", "toe") for s in "lr"]
-    if all(n in m for n in feet) or not all(f"ankle_{s}" in m for s in "lr"):
-        return trial, False
-    add = [n for n in feet if n not in m]
-    pos = np.stack([m[f"ankle_{n[-1]}"] for n in add], axis=1)
-    return trial.replace(motion=m.with_points(pos, add)), True
-
-
-def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
-            marker_diameter_m: float | None, measurements: dict[str, float] | None
-            ) -> tuple[Angles, str]:
-    if _has_pig_markers(trial):
-        from gaitscope.kinematics.pig import PlugInGait
-
+def _joint_angles(trial: Trial, static: Trial | None, flat_foot: bool,
+                  marker_diameter_m: float | None, measurements: dict[str, float] | None
+                  ) -> tuple[Angles, str]:
+    """The angles of the model the trial's points allow, and its name."""
+    if has_pig_markers(trial):
         source = static if static is not None else trial
         diameter = marker_diameter_m
         if diameter is None and source.subject is not None:
@@ -163,19 +125,57 @@ def _angles(trial: Trial, static: Trial | None, flat_foot: bool,
         if static is not None:
             model.calibrate(static)
         return model.angles(trial), "plug-in-gait"
-    from gaitscope.kinematics.sagittal import clinical_sagittal_angles, one_side_sagittal_angles
-
-    if not _both_hips(trial.motion):          # one-sided cameras (seed 002): one leg seen
+    if not sees_both_hips(trial.motion):      # one-sided cameras (seed 002): one leg seen
         return one_side_sagittal_angles(trial.motion), "one-side-sagittal"
     return clinical_sagittal_angles(trial.motion), "joint-centres"
 
 
+def _without_ankle(angles: Angles) -> Angles:
+    """``angles`` with the ankle angle withheld (feet stood in by the ankles)."""
+    deg = np.array(angles.deg)
+    for name in ("ankle_dorsiflexion_l", "ankle_dorsiflexion_r"):
+        if name in angles.names:
+            deg[:, angles.index(name)] = np.nan
+    return Angles(deg, angles.names, angles.rate_hz, t0_s=angles.t0_s)
+
+
+def _event_check(detected: Events, recorded: Events | None, trial: Trial) -> dict[str, float]:
+    """Detected events against the file's own: median |Δ| (ms), missed and false."""
+    if recorded is None or not len(recorded.select(kind="heel_strike")):
+        return {}
+    m = trial.motion
+    match = match_events(detected, recorded, start_s=m.t0_s, end_s=m.t0_s + m.duration_s)
+    return {**{f"{k}_median_abs_ms": match.median_abs_ms(k) for k in ("heel_strike", "toe_off")},
+            **{f"{k}_missed": float(v) for k, v in match.missed.items()},
+            **{f"{k}_false": float(v) for k, v in match.false.items()}}
+
+
+def _cycles_and_gps(angles: Angles, events: Events, out: Analysis) -> None:
+    """Per side: the cycles of every angle and the Gait Profile Score of those seen
+    throughout a cycle (into ``out``)."""
+    for side in "LR":
+        try:
+            cyc, _, _ = segment_cycles(angles, events, side)
+        except InvalidInput:
+            continue
+        out.cycles[side] = (cyc, angles.names)
+        variables = {}
+        for var in GPS_VARIABLES:
+            name = f"{var}_{side.lower()}"
+            if name in angles.names and len(cyc):
+                values = cyc[:, :, angles.index(name)]
+                whole = np.isfinite(values).all(axis=1)      # cycles seen throughout
+                if whole.any():
+                    variables[name] = values[whole]
+        if variables:
+            out.gps[side] = gait_profile_score(variables)
+
+
 def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool = False,
                   marker_diameter_m: float | None = None, cutoff_hz: float | None = None,
-                  detect_events: bool = True,
-                  measurements: dict[str, float] | None = None,
-                  max_gap_s: float | None = None) -> Analysis:
-    """Analyse one walking trial.
+                  detect_events: bool = True, measurements: dict[str, float] | None = None,
+                  fill_gaps_s: float | None = None) -> Analysis:
+    """Analyse one walking trial (module notes).
 
     Parameters
     ----------
@@ -195,40 +195,25 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     measurements
         Subject measurements (keys of :data:`gaitscope.data.SUBJECT_PARAMETERS`, metres)
         overriding the file's ``PROCESSING`` values.
-    max_gap_s
+    fill_gaps_s
         Fill gaps of each trajectory up to this long (cubic spline,
         :func:`~gaitscope.filters.fill_gaps`) before filtering; the frames filled per
         point are reported (:attr:`Analysis.gaps_filled`).  ``None``: no filling.
     """
-    from gaitscope.gait.cycles import segment_cycles
-    from gaitscope.gait.events import ZeniEvents, match_events
-    from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
-    from gaitscope.gait.parameters import bone_lengths, spatiotemporal
-
     stand_in = False
-    if not _has_pig_markers(trial):
-        trial, stand_in = _stand_in_feet(z_up(canonical_joints(trial)))
+    if not has_pig_markers(trial):
+        trial, stand_in = _joint_centres(trial)
     filled: dict[str, int] = {}
-    if max_gap_s:
-        from gaitscope.filters import fill_gaps
-
-        gap = fill_gaps(trial.motion, max_gap_s=max_gap_s)
+    if fill_gaps_s:
+        gap = fill_gaps(trial.motion, max_gap_s=fill_gaps_s)
         trial = trial.replace(motion=gap.data)
         filled = {n: int(k) for n, k in zip(trial.motion.names,
                                             gap.filled.any(axis=-1).sum(axis=0), strict=True)}
     if cutoff_hz:
-        from gaitscope.filters import butterworth
-
         trial = trial.replace(motion=butterworth(trial.motion, cutoff_hz=cutoff_hz))
-    angles, model = _angles(trial, static, flat_foot, marker_diameter_m, measurements)
+    angles, model = _joint_angles(trial, static, flat_foot, marker_diameter_m, measurements)
     if stand_in:                                  # no foot points: no ankle angle
-        from gaitscope.data import Angles
-
-        deg = np.array(angles.deg)
-        for name in ("ankle_dorsiflexion_l", "ankle_dorsiflexion_r"):
-            if name in angles.names:
-                deg[:, angles.index(name)] = np.nan
-        angles = Angles(deg, angles.names, angles.rate_hz, t0_s=angles.t0_s)
+        angles = _without_ankle(angles)
     recorded = trial.events
     if detect_events:
         events = ZeniEvents().detect(trial).events_
@@ -236,80 +221,24 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
         events = recorded
     else:
         raise InvalidInput("the trial holds no events; let gaitscope detect them",
-                           source="analyze", field="events")
+                           source=_SOURCE, field="events")
     out = Analysis(trial.replace(angles=angles, events=events), model, gaps_filled=filled)
-    m = trial.motion
-    if detect_events and recorded is not None and len(recorded.select(kind="heel_strike")):
-        match = match_events(events, recorded, start_s=m.t0_s, end_s=m.t0_s + m.duration_s)
-        out.event_check = {
-            **{f"{k}_median_abs_ms": match.median_abs_ms(k) for k in ("heel_strike", "toe_off")},
-            **{f"{k}_missed": float(v) for k, v in match.missed.items()},
-            **{f"{k}_false": float(v) for k, v in match.false.items()},
-        }
-    for side in "LR":
-        try:
-            cyc, _, _ = segment_cycles(angles, events, side)
-        except InvalidInput:
-            continue
-        out.cycles[side] = (cyc, angles.names)
-        suffix = f"_{side.lower()}"
-        variables = {}
-        for var in GPS_VARIABLES:
-            name = var + suffix
-            if name in angles.names and len(cyc):
-                values = cyc[:, :, angles.index(name)]
-                whole = np.isfinite(values).all(axis=1)      # cycles seen throughout
-                if whole.any():
-                    variables[name] = values[whole]
-        if variables:
-            out.gps[side] = gait_profile_score(variables)
+    if detect_events:
+        out.event_check = _event_check(events, recorded, trial)
+    _cycles_and_gps(angles, events, out)
     out.parameters = spatiotemporal(out.trial, events=events)
     if model == "joint-centres":
         out.bone_lengths_m = {k: (float(v[0]), float(v[1]))
-                              for k, v in bone_lengths(m).items()}
+                              for k, v in bone_lengths(trial.motion).items()}
     return out
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    from gaitscope.io.files import atomic_path
-
-    with atomic_path(path) as tmp:
-        tmp.write_text(text)
-
-
-def write_analysis(result: Analysis, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the analysis into ``out_dir``; returns the files written."""
-    from gaitscope import io
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    trial = result.trial
-    files = []
-    for name, obj in (("angles.csv", trial.angles), ("angles.mot", trial.angles),
-                      ("analysis.c3d", trial)):
-        io.write(out / name, obj)
-        files.append(out / name)
-    ev = trial.events
-    buf = _stdio.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["time_s", "side", "kind"])
-    for t, s, k in zip(ev.time_s, ev.side, ev.kind, strict=True):
-        w.writerow([f"{t:.6f}", s, k])
-    _atomic_text(out / "events.csv", buf.getvalue())
-    files.append(out / "events.csv")
-    for side, (cyc, names) in result.cycles.items():
-        buf = _stdio.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["cycle", "percent", *names])
-        for c in range(cyc.shape[0]):
-            for p in range(cyc.shape[1]):
-                w.writerow([c, p, *(f"{v:.6g}" for v in cyc[c, p])])
-        _atomic_text(out / f"cycles_{side}.csv", buf.getvalue())
-        files.append(out / f"cycles_{side}.csv")
-    params = result.parameters.as_dict() if result.parameters is not None else {}
-    summary = {
+# -- its files ---------------------------------------------------------------------------
+def _parameters_doc(result: Analysis) -> dict[str, Any]:
+    """The content of ``parameters.json``."""
+    return {
         "model": result.model,
-        "parameters": params,
+        "parameters": result.parameters.as_dict() if result.parameters is not None else {},
         "gps_deg": {s: g for s, (g, _) in result.gps.items()},
         "gvs_deg": {s: v for s, (_, v) in result.gps.items()},
         "bone_lengths_m": result.bone_lengths_m,
@@ -317,12 +246,197 @@ def write_analysis(result: Analysis, out_dir: str | os.PathLike[str]) -> list[Pa
         "n_cycles": {s: int(c.shape[0]) for s, (c, _) in result.cycles.items()},
         "gaps_filled": result.gaps_filled,
     }
-    _atomic_text(out / "parameters.json", json.dumps(summary, indent=1, default=float))
-    buf = _stdio.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["parameter", "value"])
-    for k, v in params.items():
-        w.writerow([k, f"{v:.6g}"])
-    _atomic_text(out / "parameters.csv", buf.getvalue())
-    files += [out / "parameters.json", out / "parameters.csv"]
+
+
+def write_analysis(result: Analysis, folder: str | os.PathLike[str]) -> list[Path]:
+    """Write the analysis's files into ``folder`` (module notes); returns them."""
+    out = Path(folder)
+    trial = result.trial
+    files = []
+    for name, obj in ((ANGLES_CSV, trial.angles), (ANGLES_MOT, trial.angles),
+                      (ANALYSIS_C3D, trial)):
+        io.write(out / name, obj)
+        files.append(out / name)
+    files.append(write_events(out, trial.events))
+    for side, (cyc, names) in result.cycles.items():
+        files.append(write_cycles(out, side, cyc, names))
+    files += write_parameters(out, _parameters_doc(result))
     return files
+
+
+def _finite(v: Any) -> float | None:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return None
+    return v if np.isfinite(v) else None
+
+
+def analysis_row(result: Analysis) -> tuple[dict[str, Any], list[str]]:
+    """A cohort-table row (counts, speed, cadence, per-side parameters, GPS) and its
+    quality flags (``few_cycles_L``, ``no_gps_R``, ``events_disagree_with_file``)."""
+    p = result.parameters.as_dict() if result.parameters is not None else {}
+    row: dict[str, Any] = {"model": result.model, "n_events": int(len(result.trial.events)),
+                           "speed_m_s": _finite(p.get("speed_m_s")),
+                           "cadence_steps_min": _finite(p.get("cadence_steps_min"))}
+    flags = []
+    for side in "LR":
+        n = int(result.cycles[side][0].shape[0]) if side in result.cycles else 0
+        row[f"n_cycles_{side}"] = n
+        if n < 2:
+            flags.append(f"few_cycles_{side}")
+        for m in _METRICS:
+            row[f"{m}_{side}"] = _finite(p.get(f"{m}_{side}_mean"))
+        gps = result.gps.get(side)
+        row[f"gps_deg_{side}"] = None if gps is None else _finite(gps[0])
+        if gps is None:
+            flags.append(f"no_gps_{side}")
+    ec = result.event_check
+    if ec and max(ec.get("heel_strike_median_abs_ms", 0.0),
+                  ec.get("toe_off_median_abs_ms", 0.0)) > 30.0:
+        flags.append("events_disagree_with_file")
+    return row, flags
+
+
+def analysis_summary(result: Analysis, title: str) -> Summary:
+    """The command line's table of the spatiotemporal parameters and GPS, and its line
+    of speed, cadence and events."""
+    p = result.parameters
+    table = SummaryTable(f"{title} — {result.model} model", ("parameter", "left", "right"))
+    units = {"stride_length_m": "m", "step_length_m": "m", "stride_time_s": "s",
+             "stance_pct": "%", "double_support_pct": "%", "step_width_m": "m"}
+    for name in _METRICS:
+        cells = []
+        for s in "LR":
+            mean, sd = p.per_side[s].get(name, (np.nan, np.nan)) if p else (np.nan, np.nan)
+            cells.append(f"{mean:.3f} ± {sd:.3f} {units[name]}")
+        table.rows.append((name.replace("_", " "), *cells))
+    table.rows.append(("GPS", *(f"{result.gps[s][0]:.2f}°" if s in result.gps else "—"
+                                for s in "LR")))
+    speed = p.speed_m_s if p else np.nan
+    cadence = p.cadence_steps_min if p else np.nan
+    lines = [f"speed {speed:.3f} m/s, cadence {cadence:.1f} steps/min, "
+             f"{len(result.trial.events)} events"]
+    ec = result.event_check
+    if ec:
+        lines.append(f"events vs the file's: heel strike median "
+                     f"{ec['heel_strike_median_abs_ms']:.1f} ms, toe off "
+                     f"{ec['toe_off_median_abs_ms']:.1f} ms")
+    return Summary([table], lines)
+
+
+# -- the set-up ----------------------------------------------------------------------------
+def measurements_from(items: Iterable[str] | Mapping[str, float] | None) -> dict[str, float]:
+    """Subject measurements from ``["leg_length_l=940", …]`` or ``{"leg_length_l":
+    940}`` (millimetres) as ``{"leg_length_l_m": 0.94, …}``."""
+    pairs = list(items.items()) if isinstance(items, Mapping) else \
+        [item.partition("=")[::2] for item in items or []]
+    out = {}
+    for key, value in pairs:
+        name = str(key).strip().removesuffix("_m").removesuffix("_mm") + "_m"
+        try:
+            mm = float(value)
+        except (TypeError, ValueError):
+            raise InvalidInput(f"expected NAME=MILLIMETRES, got {key}={value}",
+                               source="measure", field=str(key)) from None
+        if name not in SUBJECT_PARAMETERS or not mm > 0:
+            raise InvalidInput(f"unknown measurement or not > 0: {key}={value}; known: "
+                               f"{', '.join(k[:-2] for k in SUBJECT_PARAMETERS)}",
+                               source="measure", field=str(key))
+        out[name] = mm / 1000.0
+    return out
+
+
+MEASURE = Option(
+    "measure", "A subject measurement in millimetres overriding the file's, e.g. "
+               "leg_length_l=940 (leg_length, knee_width, ankle_width _l/_r, inter_asis, "
+               "asis_trochanter_l/_r); repeat for several.", default=(), type=str,
+    multiple=True)
+"""The subject-measurement option (shared with the camera rig's set-up)."""
+
+
+def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
+    static = inputs["static"]
+    return {"trial": io.read_trial(inputs["trial"]),
+            "static": io.read_trial(static) if static is not None else None}
+
+
+def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> Analysis:
+    mm = options["marker_diameter_mm"]
+    return analyze_trial(data["trial"], data["static"], flat_foot=options["flat_foot"],
+                         marker_diameter_m=None if mm is None else mm / 1000.0,
+                         cutoff_hz=options["cutoff_hz"],
+                         detect_events=options["detect_events"],
+                         measurements=measurements_from(options["measure"]) or None,
+                         fill_gaps_s=options["fill_gaps_s"])
+
+
+def _write(result: Analysis, folder: ResultFolder, options: Mapping[str, Any]) -> None:
+    write_analysis(result, folder.path)
+
+
+def _summary(result: Analysis, inputs: Mapping[str, Any]) -> Summary:
+    return analysis_summary(result, Path(inputs["trial"]).name)
+
+
+def _trial_files(root: Path, exclude: Sequence[Path]) -> tuple[list[Path], list[Path]]:
+    """(walking trials, static trials) below ``root``: ``.c3d`` and ``.trc`` files (a
+    ``.trc`` beside a ``.c3d`` of the same stem is the same trial); a name holding
+    ``static`` is a static trial."""
+    def excluded(p: Path) -> bool:
+        r = p.resolve()
+        return any(r == e or e in r.parents for e in exclude)
+
+    files = sorted(p for p in root.rglob("*") if p.is_file()
+                   and p.suffix.lower() in (".c3d", ".trc") and not excluded(p))
+    c3d = {(p.parent, p.stem) for p in files if p.suffix.lower() == ".c3d"}
+    files = [p for p in files if p.suffix.lower() == ".c3d" or (p.parent, p.stem) not in c3d]
+    static = [p for p in files if "static" in p.stem.lower()]
+    return [p for p in files if p not in static], static
+
+
+def discover(root: Path, exclude: Sequence[Path] = ()) -> list[tuple[Path, dict[str, Any]]]:
+    """Every walking trial below ``root``, each with the static trial of its subject
+    (the first by name) when there is one."""
+    walks, statics = _trial_files(root, [Path(e).resolve() for e in exclude])
+    static_of: dict[str, Path] = {}
+    for s in statics:
+        static_of.setdefault(subject_of(s, root)[0], s)
+    return [(f, {"trial": f, **({"static": static_of[sub]} if (sub := subject_of(f, root)[0])
+                                in static_of else {})}) for f in walks]
+
+
+SETUP = Setup(
+    name="analyze",
+    help="Joint angles, gait events, cycles, spatiotemporal parameters and GPS of a trial.",
+    inputs=(
+        Input("trial", "The walking trial (.c3d or .trc).", required=True, argument=True),
+        Input("static", "Static calibration trial (.c3d)."),
+    ),
+    options=(
+        Option("flat_foot", "Plug-in Gait flat-foot calibration.",
+               default_of(PlugInGait, "flat_foot"), bool),
+        Option("marker_diameter_mm", "Marker diameter, mm (default: the file's "
+               "PROCESSING:MarkerDiameter, else 14)."),
+        Option("cutoff_hz", "Low-pass the trajectories first (zero-lag Butterworth), Hz; "
+               "default: as recorded.", default_of(analyze_trial, "cutoff_hz")),
+        Option("fill_gaps_s", "Fill trajectory gaps up to this long (s, cubic spline) "
+               "first; the frames filled per point go into parameters.json and the report.",
+               default_of(analyze_trial, "fill_gaps_s")),
+        Option("detect_events", "Detect heel strikes and toe offs (compared with the "
+               "file's own when it has them), or use the file's events.",
+               default_of(analyze_trial, "detect_events"), bool,
+               flag="--detect-events/--file-events"),
+        MEASURE,
+    ),
+    output=Output(Path("analysis"), "Folder for the results."),
+    kind="analysis",
+    read=_read,
+    compute=_compute,
+    write=_write,
+    summary=_summary,
+    row=analysis_row,
+    discover=discover,
+    status="analysing…",
+)
+"""The analysis of a 3D trial."""

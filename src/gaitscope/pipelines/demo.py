@@ -1,144 +1,312 @@
-"""The demo job: a simulated walk through every trajectory format and back, analysed.
+"""The demo: every lab on the digital twin, each the way a user's own data goes.
 
-It runs on the embedded default — the digital twin — so it needs no data: simulate a
-subject, write the trial as C3D, TRC, CSV and MOT, read each back and check the round
-trips, then run the analysis job (:mod:`gaitscope.pipelines.analyze`: Plug-in-Gait
-angles from the markers, detected events, cycles, spatiotemporal parameters, GPS) on
-the re-read C3D and compare with the simulator's ground truth.
+For each lab of :data:`~gaitscope.pipelines.labs.LABS` the twin renders the lab's
+session (the files its sensors would give: C3D, board and rod images, 2D tracks,
+OpenPose JSON, RGB-D frames, a pressure export) into ``out/twin/<lab>/``; the lab's
+steps then run on those files exactly as ``gaitscope run`` would run them (the last
+step's result folder is ``out/<lab>/``), and the results are checked against the twin's
+truth: the rows of measured, true and error, kept as ``twin_check.json`` in the lab's
+result folder for the session report.  The analysis lab also writes its trial in every
+trajectory format and reads each back.
+
+The scenes are small (a few seconds of walking, few board views) so the whole demo
+runs in a few minutes on two cores; ``bench/`` measures the same labs at full size.
 """
 
 from __future__ import annotations
 
-import json
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from gaitscope import io
 from gaitscope.data import Motion, Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.io.files import atomic_path
+from gaitscope.gait.events import match_events
+from gaitscope.pipelines import SETUPS
+from gaitscope.pipelines.labs import LABS, Lab
+from gaitscope.pipelines.setup import Outcome, execute
+from gaitscope.pipelines.twin import simulate
+from gaitscope.results import ResultFolder, write_twin_check
+from gaitscope.sim.cameras import smooth_at
 
-__all__ = ["DemoResult", "run_demo"]
+__all__ = ["DemoResult", "run_demo", "DEMO_SCENES"]
+
+DEMO_SCENES: dict[str, dict[str, Any]] = {
+    "analysis": {},
+    "stereo": {"duration_s": 3.0, "calibration_views": 8, "extrinsic_views": 8},
+    "markerless": {"duration_s": 3.0},
+    "rgbd": {"survey_frames": 40},
+    "walkway": {},
+}
+"""The twin's scene options per lab, sized for the demo."""
+
+Row = tuple[str, str, str, str]
 
 
 @dataclass
 class DemoResult:
-    """What the demo measured: table rows (quantity, measured, truth, error) and files."""
+    """What the demo measured.
 
-    rows: list[tuple[str, str, str, str]] = field(default_factory=list)
-    files: list[Path] = field(default_factory=list)
-    values: dict[str, float] = field(default_factory=dict)
-
-
-def _max_error_m(a: Motion, b: Motion) -> float:
-    if a.names != b.names or a.positions.shape != b.positions.shape:
-        raise InvalidInput("round trip changed the point set", source="demo")
-    return float(np.nanmax(np.abs(a.positions - b.positions)))
-
-
-def truth_body(trial: Trial):
-    """The twin's body of a :func:`gaitscope.sim.walk` trial (mean proportions)."""
-    from gaitscope.sim import make_body
-
-    s = trial.subject
-    return make_body(s.height_m, s.mass_kg, s.sex, subject_id=s.id)
-
-
-def run_demo(out_dir: str | os.PathLike[str], *, seed_height_m: float = 1.75) -> DemoResult:
-    """Run the demo job, writing its files into ``out_dir`` (created if needed).
-
-    Returns
-    -------
-    DemoResult
-        Table rows for display, the files written, and the raw measured values.
+    Attributes
+    ----------
+    rows
+        Lab → ``(quantity, measured, truth, error)`` rows, as shown.
+    titles
+        Lab → what it is.
+    values
+        Lab → measured values by name (for tests).
+    files
+        The labs' result folders.
     """
-    from gaitscope.sim import static_trial, walk
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    truth = walk(height_m=seed_height_m)
-    res = DemoResult()
+    rows: dict[str, list[Row]] = field(default_factory=dict)
+    titles: dict[str, str] = field(default_factory=dict)
+    values: dict[str, dict[str, float]] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
 
-    paths = {ext: out / f"demo_walk.{ext}" for ext in ("c3d", "trc", "csv", "mot")}
-    io.write(paths["c3d"], truth)
-    io.write(paths["trc"], truth.motion)
-    io.write(paths["csv"], truth.motion)
-    io.write(paths["mot"], truth.angles)
-    res.files = list(paths.values())
 
-    c3d: Trial = io.read(paths["c3d"])
-    errors = {
-        "C3D": _max_error_m(truth.motion, c3d.motion),
-        "TRC": _max_error_m(truth.motion, io.read(paths["trc"])),
-        "CSV": _max_error_m(truth.motion, io.read(paths["csv"])),
-    }
-    mot = io.read(paths["mot"])
-    ang_err = float(np.nanmax(np.abs(mot.select(truth.angles.names).deg - truth.angles.deg)))
-    for fmt, err in errors.items():
-        res.rows.append((f"{fmt} round trip", f"{err * 1e3:.2g} mm", "0", "max |Δ|"))
-    res.rows.append(("MOT round trip", f"{ang_err:.2g}°", "0", "max |Δ|"))
-    ev_ok = np.array_equal(c3d.events.time_s, np.float32(truth.events.time_s).astype(float))
-    res.rows.append(("C3D events", f"{len(c3d.events)}", f"{len(truth.events)}",
-                     "exact" if ev_ok else "changed"))
+class _Check:
+    """The rows and values of one lab's check against the truth."""
 
-    # the analysis job on what came back from disk, events detected, not read
-    from gaitscope.pipelines.analyze import analyze_trial, write_analysis
+    def __init__(self) -> None:
+        self.rows: list[Row] = []
+        self.values: dict[str, float] = {}
 
-    static = static_trial(truth_body(truth))
-    io.write(out / "demo_static.c3d", static)
-    res.files.append(out / "demo_static.c3d")
-    analysis = analyze_trial(c3d.replace(events=None), io.read(out / "demo_static.c3d"),
-                             flat_foot=True)
-    p = analysis.parameters
-    m = c3d.motion
-    true_stride = truth.meta["speed_m_s"] * 120.0 / truth.meta["cadence_steps_min"]
+    def relative(self, name: str, key: str, value: float, true: float, unit: str,
+                 fmt: str = ".3f") -> None:
+        self.values[key] = float(value)
+        err = abs(value - true) / abs(true) * 100 if true else float("nan")
+        self.rows.append((name, f"{value:{fmt}} {unit}", f"{true:{fmt}} {unit}",
+                          f"{err:.2f} %"))
+
+    def error(self, name: str, key: str, value: float, text: str, truth: str = "0") -> None:
+        self.values[key] = float(value)
+        self.rows.append((name, text, truth, ""))
+
+
+def _analysis_of(outcome: Outcome) -> Any:
+    result = outcome.result
+    return result if hasattr(result, "cycles") else result.analysis
+
+
+def _gait_rows(check: _Check, outcome: Outcome, truth: Trial) -> None:
+    """Speed, cadence and stride length of the lab's analysis against the walk's."""
+    p = _analysis_of(outcome).parameters
+    check.relative("walking speed", "speed_m_s", p.speed_m_s, truth.meta["speed_m_s"], "m/s")
+    check.relative("cadence", "cadence_steps_min", p.cadence_steps_min,
+                   truth.meta["cadence_steps_min"], "steps/min", ".1f")
     stride = float(np.nanmean([p.per_side[s]["stride_length_m"][0] for s in "LR"]))
-    res.values.update(speed_m_s=p.speed_m_s, cadence_steps_min=p.cadence_steps_min,
-                      stride_m=stride)
+    check.relative("stride length", "stride_m", stride,
+                   truth.meta["speed_m_s"] * 120.0 / truth.meta["cadence_steps_min"], "m")
 
-    def add(name: str, value: float, true: float, unit: str, fmt: str = ".3f") -> None:
-        res.rows.append((name, f"{value:{fmt}} {unit}", f"{true:{fmt}} {unit}",
-                         f"{abs(value - true) / abs(true) * 100:.2f} %"))
 
-    add("walking speed", p.speed_m_s, truth.meta["speed_m_s"], "m/s")
-    add("cadence", p.cadence_steps_min, truth.meta["cadence_steps_min"], "steps/min", ".1f")
-    add("stride length", stride, true_stride, "m")
-    from gaitscope.gait.events import match_events
+def _angle_rows(check: _Check, est: Any, truth: Any, names: Sequence[str],
+                t_est: np.ndarray, label: str) -> None:
+    """Offset-free RMSE of angles against the truth (interpolated at ``t_est``)."""
+    for name in names:
+        if name not in est.names or name not in truth.names:
+            continue
+        d = est[name] - np.interp(t_est, truth.times_s, truth[name])
+        if np.isfinite(d).sum() < 20:
+            continue
+        rmse = float(np.sqrt(np.nanmean((d - np.nanmean(d)) ** 2)))
+        check.error(f"{name.replace('_', ' ')} ({label})", f"{name}_rmse_deg", rmse,
+                    f"{rmse:.2f}° RMSE", f"offset {np.nanmean(d):+.1f}°")
 
+
+def _point_rmse(check: _Check, est: Motion, truth: Motion, t_truth: np.ndarray,
+                label: str) -> None:
+    names = [n for n in est.names if n in truth.names]
+    tp = smooth_at(truth.select(names), t_truth)
+    e = np.linalg.norm(est.select(names).positions - tp, axis=-1) * 1e3
+    e = e[np.isfinite(e)]
+    rmse = float(np.sqrt(np.mean(e ** 2))) if e.size else float("nan")
+    check.error(label, "points_rmse_mm", rmse, f"{rmse:.1f} mm RMSE",
+                f"{len(names)} points")
+
+
+# -- the labs' checks ----------------------------------------------------------------------
+def _check_analysis(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
+    check = _Check()
+    truth: Trial = scene.trial
+    back = io.read(folder / "walk.c3d")
+    for fmt in ("c3d", "trc", "csv"):
+        other = back if fmt == "c3d" else io.read(folder / f"walk.{fmt}")
+        motion = other.motion if isinstance(other, Trial) else other
+        err = float(np.nanmax(np.abs(motion.positions - truth.motion.positions)))
+        check.error(f"{fmt.upper()} round trip", f"{fmt}_round_trip_m", err,
+                    f"{err * 1e3:.2g} mm", "0")
+    mot = io.read(folder / "walk.mot")
+    ang = float(np.nanmax(np.abs(mot.select(truth.angles.names).deg - truth.angles.deg)))
+    check.error("MOT round trip", "mot_round_trip_deg", ang, f"{ang:.2g}°", "0")
+    exact = np.array_equal(back.events.time_s, np.float32(truth.events.time_s).astype(float))
+    check.rows.append(("C3D events", str(len(back.events)), str(len(truth.events)),
+                       "exact" if exact else "changed"))
+    outcome = outcomes[-1]
+    analysis = outcome.result
+    _gait_rows(check, outcome, truth)
+    m = truth.motion
     match = match_events(analysis.trial.events, truth.events, start_s=m.t0_s,
                          end_s=m.t0_s + m.duration_s)
     for kind, label in (("heel_strike", "heel strikes"), ("toe_off", "toe offs")):
-        missed = match.missed[kind] + match.false[kind]
-        res.rows.append((f"{label} (median |Δ|)", f"{match.median_abs_ms(kind):.1f} ms", "0",
-                         "all found" if missed == 0 else f"{missed} missed/false"))
-    for name in ("knee_flexion_r", "hip_flexion_r"):
-        d = analysis.trial.angles[name] - truth.angles[name]
-        rmse = float(np.sqrt(np.nanmean((d - np.nanmean(d)) ** 2)))
-        res.rows.append((f"{name.replace('_', ' ')} (PiG)", f"{rmse:.2f}° RMSE", "0",
-                         f"offset {np.nanmean(d):+.1f}°"))
-        res.values[f"{name}_rmse_deg"] = rmse
+        wrong = match.missed[kind] + match.false[kind]
+        check.error(f"{label} (median |Δ|)", f"{kind}_median_ms", match.median_abs_ms(kind),
+                    f"{match.median_abs_ms(kind):.1f} ms",
+                    "0" if not wrong else f"{wrong} missed or false")
+    _angle_rows(check, analysis.trial.angles, truth.angles, ("knee_flexion_r",
+                                                             "hip_flexion_r"),
+                analysis.trial.angles.times_s, "Plug-in Gait")
     if "L" in analysis.gps:
-        res.rows.append(("Gait Profile Score (L)", f"{analysis.gps['L'][0]:.2f}°", "≈ 0",
-                         "mean walker"))
-        res.values["gps_l_deg"] = float(analysis.gps["L"][0])
+        gps = float(analysis.gps["L"][0])
+        check.error("Gait Profile Score (L)", "gps_l_deg", gps, f"{gps:.2f}°", "≈ 0")
     for seg, (a, b) in (("thigh_r", ("hip_r", "knee_r")), ("shank_r", ("knee_r", "ankle_r"))):
-        lengths = np.linalg.norm(m[b] - m[a], axis=1)
-        add(f"{seg.split('_')[0]} length ({seg[-1].upper()})", float(np.nanmean(lengths)),
-            truth.subject.bone_lengths_m[seg], "m", ".4f")
-        res.values[f"{seg}_m"] = float(np.nanmean(lengths))
-    res.files += write_analysis(analysis, out / "analysis")
+        length = float(np.nanmean(np.linalg.norm(back.motion[b] - back.motion[a], axis=1)))
+        check.relative(f"{seg.split('_')[0]} length (R)", f"{seg}_m", length,
+                       truth.subject.bone_lengths_m[seg], "m", ".4f")
+    return check
 
-    summary = out / "demo_summary.json"
-    with atomic_path(summary) as tmp:
-        true_values = {"speed_m_s": truth.meta["speed_m_s"],
-                       "cadence_steps_min": truth.meta["cadence_steps_min"],
-                       "stride_m": true_stride,
-                       **{f"{k}_m": v for k, v in truth.subject.bone_lengths_m.items()}}
-        tmp.write_text(json.dumps({"measured": res.values, "truth": true_values,
-                                   "round_trip_max_error_m": errors,
-                                   "mot_max_error_deg": ang_err}, indent=2))
-    res.files.append(summary)
+
+def _check_stereo(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
+    check = _Check()
+    cal, cap = outcomes[0].result, outcomes[1].result
+    true_rig = scene.sensors["rig"]
+    focal = max(abs(c.K[i, i] / t.K[i, i] - 1) for c, t in zip(cal.rig, true_rig, strict=True)
+                for i in (0, 1)) * 100
+    check.error("focal length (worst camera)", "focal_error_pct", focal, f"{focal:.3f} %")
+    if cal.extrinsics is not None:
+        check.error("extrinsic reprojection", "extrinsic_rms_px", cal.extrinsics.rms_px_,
+                    f"{cal.extrinsics.rms_px_:.3f} px RMS", "noise 0.3 px")
+    if cal.rod is not None:
+        rod = abs(1 / cal.rod["scale_ratio"] - 1) * 100
+        check.error("rod length vs board", "rod_scale_pct", rod, f"{rod:.3f} %")
+    off = scene.sensors["markers"].offsets_s
+    sync = float(np.abs(cap.offsets_s - (off - off[0])).max()) * 1e3
+    check.error("camera sync (worst)", "sync_ms", sync, f"{sync:.2f} ms")
+    shift = cap.quality["clock_shift_s"]
+    m = cap.trial.motion
+    _point_rmse(check, m, scene.trial.motion, m.times_s - shift + off[0], "markers")
+    _gait_rows(check, outcomes[-1], scene.trial)
+    est = cap.analysis.trial.angles
+    _angle_rows(check, est, scene.trial.angles, ("knee_flexion_r", "knee_flexion_l"),
+                est.times_s - shift + off[0], "visible leg")
+    return check
+
+
+def _check_markerless(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
+    check = _Check()
+    cap = outcomes[-1].result
+    m = cap.trial.motion
+    _point_rmse(check, m, scene.trial.motion, m.times_s, "joints")
+    _gait_rows(check, outcomes[-1], scene.trial)
+    est = cap.analysis.trial.angles
+    _angle_rows(check, est, scene.trial.angles, ("knee_flexion_r", "hip_flexion_r"),
+                est.times_s, "joint centres")
+    return check
+
+
+def _check_rgbd(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
+    check = _Check()
+    r = outcomes[-1].result
+    seq = scene.sensors["rgbd"]
+    n = len(r.modes)
+    cam = np.linalg.norm(r.camera.centers_m - seq.path.centers_m[:n], axis=1) * 1e3
+    cam = cam[np.isfinite(cam)]
+    med = float(np.median(cam)) if cam.size else float("nan")
+    check.error("camera position (median)", "camera_mm", med, f"{med:.1f} mm",
+                f"{100 * np.mean(r.modes != 'lost'):.0f} % of frames located")
+    truth = scene.trial.motion
+    if abs(truth.rate_hz - r.trial.motion.rate_hz) > 1e-9:
+        truth = truth.resample(r.trial.motion.rate_hz)
+    names = [f"{j}_{s}" for j in ("hip", "knee", "ankle", "heel", "toe") for s in "lr"]
+    e = np.linalg.norm(r.trial.motion.select(names).positions
+                       - truth.select(names).slice_frames(0, n).positions, axis=-1) * 1e3
+    e = e[np.isfinite(e)]
+    joints = float(np.median(e)) if e.size else float("nan")
+    check.error("lower-limb joints (median)", "joints_mm", joints, f"{joints:.1f} mm",
+                "detector noise ≈ 1.5 % of height")
+    if r.analysis is not None:
+        p = r.analysis.parameters
+        check.relative("walking speed", "speed_m_s", p.speed_m_s,
+                       scene.trial.meta["speed_m_s"], "m/s")
+    return check
+
+
+def _check_walkway(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
+    check = _Check()
+    r = outcomes[-1].result
+    t1 = (r.t1_s - scene.sensors["camera_start_s"]) * 1e3
+    check.error("camera clock T1", "t1_ms", abs(t1), f"{t1:+.1f} ms")
+    motion = scene.trial.motion
+    pairs = {"thigh": ("hip", "knee"), "shank": ("knee", "ankle"), "foot": ("ankle", "toe"),
+             "upper_arm": ("shoulder", "elbow"), "forearm": ("elbow", "wrist")}
+    for bone, (a, b) in pairs.items():
+        true = float(np.linalg.norm(motion[f"{a}_r"] - motion[f"{b}_r"], axis=1).mean())
+        fit = (r.fit_lengths_m or {}).get(bone, np.nan)
+        check.relative(f"{bone.replace('_', ' ')} (least squares)", f"{bone}_m", fit, true,
+                       "m", ".4f")
+    return check
+
+
+_CHECKS: dict[str, Callable[[Any, list[Outcome], Path], _Check]] = {
+    "analysis": _check_analysis, "stereo": _check_stereo, "markerless": _check_markerless,
+    "rgbd": _check_rgbd, "walkway": _check_walkway}
+
+
+def _headline(lab: str, check: _Check) -> str:
+    """One line of the lab's accuracy for the session's summary table."""
+    keep = [r for r in check.rows if r[3].endswith("%") or "RMSE" in r[1]
+            or r[0].startswith(("camera", "lower-limb"))]
+    return "; ".join(f"{q} {e or m}" for q, m, _, e in keep[:4])
+
+
+def _run_lab(lab: Lab, twin: Path, result: Path) -> list[Outcome]:
+    """The lab's steps on its twin session (paths relative to it); the last one's
+    result folder at ``result``."""
+    outcomes = []
+    for k, step in enumerate(lab.steps):
+        inputs = {name: [twin / p for p in v] if isinstance(v, list) else twin / v
+                  for name, v in step.inputs.items()}
+        out = result if k == len(lab.steps) - 1 else twin / step.out
+        outcomes.append(execute(SETUPS[step.setup], inputs, step.options, out,
+                                source=f"demo lab {lab.name}"))
+    return outcomes
+
+
+def run_demo(out_dir: str | os.PathLike[str], *, labs: Sequence[str] | None = None,
+             on_lab: Callable[[str], None] | None = None) -> DemoResult:
+    """Run the labs on the twin and check them (module notes); the session folder
+    ``out_dir`` is published whole at the end.
+
+    Parameters
+    ----------
+    out_dir
+        The session folder: ``twin/<lab>/`` (the inputs) and ``<lab>/`` (the results).
+    labs
+        The labs to run (default: all of :data:`~gaitscope.pipelines.labs.LABS`).
+    on_lab
+        Called with each lab's name as it starts (progress).
+    """
+    names = list(labs) if labs else list(LABS)
+    unknown = [n for n in names if n not in LABS]
+    if unknown:
+        raise InvalidInput(f"unknown lab {unknown[0]!r}; known: {', '.join(LABS)}",
+                           source="demo", field="lab")
+    res = DemoResult()
+    with ResultFolder(out_dir, "session", options={"labs": names}) as session:
+        for name in names:
+            if on_lab is not None:
+                on_lab(name)
+            twin = session.path / "twin" / name
+            scene, _ = simulate(name, twin, **DEMO_SCENES[name])
+            outcomes = _run_lab(LABS[name], twin, session.path / name)
+            check = _CHECKS[name](scene, outcomes, twin)
+            write_twin_check(session.path / name, name, check.rows, _headline(name, check))
+            res.rows[name], res.values[name] = check.rows, check.values
+            res.titles[name] = LABS[name].title
+    res.files = [Path(out_dir) / name for name in names]
     return res

@@ -1,35 +1,67 @@
 """Motion capture with a calibrated camera rig: 2D tracks → 3D trial → gait analysis.
 
-The job behind ``gaitscope mocap``: per-camera 2D marker or keypoint tracks (a
-gaitscope track file, or OpenPose JSON folders) and the rig's calibration become a 3D
-trial (:func:`gaitscope.pipelines.stereo.reconstruct`: dropped-object synchronisation,
-one time base, N-camera triangulation), which is then levelled and analysed.
+The set-up behind ``gaitscope mocap``, for seed 002's two-webcam marker lab and for a
+multi-camera markerless lab alike: per-camera 2D marker or keypoint tracks (a gaitscope
+track file, or OpenPose JSON folders) and the rig's calibration become a 3D trial
+(:func:`reconstruct`: synchronisation by the dropped object of seed 002 §5.1.4 or by
+the tracks' own speeds, every camera resampled onto camera 0's clock, N-camera
+triangulation with outlier rejection), which is levelled with gravity, trimmed to the
+frames something was seen in, and analysed (:func:`~gaitscope.pipelines.analyze.
+analyze_trial`).
 
-Levelling: the dropped object of seed 002 §5.1.4 falls with gravity, so the
-acceleration of its triangulated centre during the fall is ``g`` pointing down — a
-truer vertical than the cameras' tilt or a rod on the floor gives.  Its magnitude is a
-check of the rig's metric scale (9.81 m/s²).  The world is turned about its origin so
-that z points up; nothing is moved when the fall is too short to fit.
+Levelling: the dropped object's free fall gives the vertical and a check of the metric
+scale (:mod:`gaitscope.camera.gravity`); the world is turned about its origin so that z
+points up, when the fall is long enough to know the direction.
+
+Several people (``--people``): every person of OpenPose folders is associated across
+cameras and over time (:class:`~gaitscope.camera.PersonAssociator`) and captured on
+their own, each into a result folder ``person_N`` of a session folder.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from gaitscope import io
+from gaitscope.camera.associate import PersonAssociator
+from gaitscope.camera.gravity import STANDARD_GRAVITY, gravity_from_drop, level_rig
+from gaitscope.camera.sync import DropSync, refine_offsets, resample_to_common
+from gaitscope.camera.triangulate import triangulate
 from gaitscope.data import CameraRig, Keypoints2D, Subject, Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.io.openpose import read_openpose, read_openpose_people
+from gaitscope.pipelines.analyze import (
+    MEASURE,
+    Analysis,
+    analysis_row,
+    analyze_trial,
+    measurements_from,
+    write_analysis,
+)
+from gaitscope.pipelines.setup import (
+    Input,
+    Option,
+    Output,
+    Setup,
+    Summary,
+    default_of,
+    discover_folders,
+    join_paths,
+)
+from gaitscope.results import ResultFolder, calibration_brief, write_json
+from gaitscope.results.layout import RECONSTRUCTION_JSON, TRIAL_C3D, TRIAL_TRC
 
-__all__ = ["MocapResult", "run_mocap", "write_mocap", "gravity_from_drop", "STANDARD_GRAVITY"]
+__all__ = ["MocapResult", "reconstruct", "run_mocap", "run_mocap_people", "write_mocap",
+           "mocap_row", "STANDARD_GRAVITY", "SETUP"]
 
-STANDARD_GRAVITY = 9.80665
-"""m/s²."""
-_SOURCE = "pipelines.mocap"
+_SOURCE = "mocap"
 
 
 @dataclass
@@ -38,12 +70,14 @@ class MocapResult:
 
     Attributes
     ----------
-    stereo
-        The :class:`~gaitscope.pipelines.stereo.StereoResult` (levelled trial, offsets,
-        reprojection errors, cameras per point).
+    trial
+        The 3D trial, levelled, on camera 0's clock (plus ``quality["clock_shift_s"]``).
+    offsets_s
+        Start of each camera's clock on camera 0's ``(cameras,)``.
+    reprojection_px, n_cameras
+        ``(frames, points)`` triangulation residual and cameras used.
     analysis
-        The :class:`~gaitscope.pipelines.analyze.Analysis` of the trial (None when not
-        asked for).
+        The analysis of the trial (None when not asked for).
     gravity_m_s2
         The dropped object's acceleration in the calibrated frame, ``(3,)`` (NaN
         without a drop).
@@ -52,19 +86,23 @@ class MocapResult:
     quality
         Plain data: per point coverage %, reprojection px (median, 95th percentile),
         offsets (ms), gravity check, and ``clock_shift_s``: the trial's times are camera
-        0's clock plus this (0 unless an earlier camera made it start before 0).
+        0's clock plus this (0 unless an earlier camera made it start before 0); with
+        the calibration's report, its checks as ``calibration``.
     """
 
-    stereo: object
-    analysis: object | None
+    trial: Trial
+    offsets_s: np.ndarray
+    reprojection_px: np.ndarray
+    n_cameras: np.ndarray
+    analysis: Analysis | None
     gravity_m_s2: np.ndarray
     tilt_deg: float
-    quality: dict[str, object] = field(default_factory=dict)
+    quality: dict[str, Any] = field(default_factory=dict)
 
 
 def _check_tracks(tracks: Keypoints2D, rig: CameraRig, what: str) -> None:
     if not isinstance(tracks, Keypoints2D):
-        raise InvalidInput(f"expected Keypoints2D, got {type(tracks).__name__}", source=what,
+        raise InvalidInput(f"holds a {type(tracks).__name__}, not 2D tracks", source=what,
                            field="tracks")
     if tracks.n_cameras != len(rig):
         raise InvalidInput(f"{tracks.n_cameras} cameras of tracks but {len(rig)} in the "
@@ -78,36 +116,72 @@ def _check_tracks(tracks: Keypoints2D, rig: CameraRig, what: str) -> None:
                                source=what, field=name)
 
 
-def gravity_from_drop(drop: Keypoints2D, rig: CameraRig, offsets_s: np.ndarray,
-                      release_s: float, impact_s: float) -> tuple[np.ndarray, float]:
-    """Acceleration ``(3,)`` m/s² of the dropped object's free fall, calibrated frame,
-    and the standard deviation of its direction, degrees.
+def reconstruct(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None = None,
+                offsets_s: np.ndarray | None = None, refine: bool | None = None,
+                max_reprojection_px: float | None = 3.0, noise_px: float = 0.3
+                ) -> tuple[Trial, np.ndarray, Any]:
+    """Synchronise, resample and triangulate per-camera 2D tracks.
 
-    The object's track is put on camera 0's clock, triangulated, and a parabola is
-    fitted per axis to its centre between 40 ms after the release and 20 ms before
-    the first impact (seed 002 §5.1.4's drop).  The direction's SD comes from the fit's
-    residuals (a narrow stereo baseline leaves the depth axis noisy).  NaN (and an
-    infinite SD) when fewer than 6 samples fall in that window.
+    Parameters
+    ----------
+    tracks
+        Marker or keypoint tracks ``(cameras, frames, points, 2)``, each camera on its
+        own clock (frame ``k`` at ``k / rate_hz`` of that camera).
+    rig
+        The calibrated cameras, in metres, in the order of ``tracks``.
+    drop
+        The dropped object's track in each camera, on the same clocks; finds the
+        cameras' start offsets.  Without it, ``offsets_s`` (or synchronous cameras).
+    offsets_s
+        Known start offsets ``(cameras,)``, seconds, camera 0 = 0.
+    refine
+        Refine the offsets by cross-correlating the tracks' 2D speeds (default: only
+        when there is no dropped object — its release and impact are already good to
+        ~1 ms, and speed correlation misleads between far-apart viewpoints).
+    max_reprojection_px, noise_px
+        Outlier gating and the pixel noise behind the 3D covariance.
+
+    Returns
+    -------
+    trial, offsets_s, triangulation
+        The 3D trial on camera 0's clock, the offsets used, and the
+        :class:`~gaitscope.camera.Triangulation` (reprojection, cameras per point).
     """
-    from gaitscope.camera.sync import resample_to_common
-    from gaitscope.camera.triangulate import triangulate
+    if len(rig) != tracks.n_cameras:
+        raise InvalidInput(f"{tracks.n_cameras} cameras of tracks but {len(rig)} in the rig",
+                           source=_SOURCE, field="calibration")
+    if drop is not None:
+        offsets = DropSync().fit(drop, drop.rate_hz).offsets_s_
+    elif offsets_s is not None:
+        offsets = np.asarray(offsets_s, dtype=float)
+    else:
+        offsets = np.zeros(tracks.n_cameras)
+    if (drop is None if refine is None else refine) and tracks.n_cameras > 1:
+        offsets = refine_offsets(tracks, tracks.rate_hz, offsets)
+    common = resample_to_common(tracks, offsets, tracks.rate_hz)
+    tri = triangulate(common, rig, max_reprojection_px=max_reprojection_px, noise_px=noise_px)
+    trial = Trial(tri.motion, meta={"offsets_s": offsets.tolist(),
+                                    "source": "gaitscope.pipelines.mocap"})
+    return trial, offsets, tri
 
-    common = resample_to_common(drop, offsets_s, drop.rate_hz)
-    X = triangulate(common, rig, max_reprojection_px=None).motion.positions[:, 0]
-    t = common.t0_s + np.arange(common.n_frames) / common.rate_hz
-    end = impact_s if np.isfinite(impact_s) else t[-1]
-    window = (t > release_s + 0.04) & (t < end - 0.02) & np.isfinite(X).all(axis=1)
-    if window.sum() < 6:
-        return np.full(3, np.nan), np.inf
-    tw = t[window] - t[window].mean()
-    V = np.vander(tw, 3)                                   # t², t, 1
-    coef, res, *_ = np.linalg.lstsq(V, X[window], rcond=None)
-    g = 2.0 * coef[0]
-    dof = max(int(window.sum()) - 3, 1)
-    sd = np.sqrt(np.linalg.inv(V.T @ V)[0, 0] * (X[window] - V @ coef).var(axis=0) * len(tw)
-                 / dof) * 2.0                              # per-axis SD of g
-    horizontal = np.linalg.norm(np.cross(sd, g / np.linalg.norm(g)))
-    return g, float(np.degrees(horizontal / np.linalg.norm(g)))
+
+def _quality(rig: CameraRig, result: MocapResult, gravity_sd_deg: float,
+             shift_s: float) -> dict[str, Any]:
+    motion = result.trial.motion
+    seen = np.isfinite(motion.positions).all(axis=-1)
+    rep = result.reprojection_px[np.isfinite(result.reprojection_px)]
+    g = result.gravity_m_s2
+    return {
+        "cameras": list(rig.names),
+        "offsets_ms": (1000 * np.asarray(result.offsets_s)).tolist(),
+        "coverage_pct": {n: float(100 * seen[:, i].mean()) for i, n in enumerate(motion.names)},
+        "reprojection_px_median": float(np.median(rep)) if rep.size else None,
+        "reprojection_px_p95": float(np.percentile(rep, 95)) if rep.size else None,
+        "gravity_m_s2": float(np.linalg.norm(g)) if np.isfinite(g).all() else None,
+        "gravity_direction_sd_deg": gravity_sd_deg if np.isfinite(gravity_sd_deg) else None,
+        "levelled_by_deg": result.tilt_deg,
+        "clock_shift_s": shift_s,
+    }
 
 
 def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None = None,
@@ -116,7 +190,7 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
               max_reprojection_px: float | None = 3.0, subject: Subject | None = None,
               static: Trial | None = None, measurements: dict[str, float] | None = None,
               max_level_sd_deg: float = 0.3, source: str = "tracks",
-              max_gap_s: float | None = 0.1) -> MocapResult:
+              fill_gaps_s: float | None = 0.1) -> MocapResult:
     """Reconstruct a trial from 2D tracks and analyse it.
 
     Parameters
@@ -135,11 +209,8 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
         to ``max_level_sd_deg`` (one SD) or better.
     cutoff_hz
         Low-pass of the trajectories before the analysis (zero-lag Butterworth).
-    max_gap_s
-        Fill occlusion gaps up to this long before the analysis (cubic spline; the
-        frames filled per point are reported); ``None``: no filling.
     analyze
-        Run the analysis core on the trial.
+        Run the analysis on the trial.
     max_reprojection_px
         Outlier-camera gate of the triangulation.
     subject, static, measurements
@@ -147,108 +218,52 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
         their static calibration trial, and measurements (metres) overriding both.
     source
         Name of the input, for error messages.
+    fill_gaps_s
+        Fill occlusion gaps up to this long before the analysis (cubic spline; the
+        frames filled per point are reported); ``None``: no filling.
     """
-    from gaitscope.camera.scale import transform_rig
-    from gaitscope.camera.sync import DropSync
-    from gaitscope.kinematics.frames import rotation_onto_z
-    from gaitscope.pipelines.stereo import reconstruct
-
     _check_tracks(tracks, rig, source)
     gravity, gravity_sd_deg, tilt = np.full(3, np.nan), np.inf, 0.0
     if drop is not None:
         _check_tracks(drop, rig, "drop")
         sync = DropSync().fit(drop, drop.rate_hz)
-        offsets = sync.offsets_s_
-        gravity, gravity_sd_deg = gravity_from_drop(drop, rig, offsets,
+        offsets_s = sync.offsets_s_
+        gravity, gravity_sd_deg = gravity_from_drop(drop, rig, offsets_s,
                                                     float(sync.release_s_[0]),
                                                     float(sync.impact_s_[0]))
-        if level and np.isfinite(gravity).all() and gravity_sd_deg <= max_level_sd_deg:
-            R, tilt_rad = rotation_onto_z(-gravity)
-            tilt = float(np.degrees(tilt_rad))
-            rig = transform_rig(rig, R, np.zeros(3))
-        result = reconstruct(tracks, rig, offsets_s=offsets, refine=False,
-                             max_reprojection_px=max_reprojection_px)
-    else:
-        result = reconstruct(tracks, rig, offsets_s=offsets_s,
-                             max_reprojection_px=max_reprojection_px)
-    motion = result.trial.motion
-    if not np.isfinite(motion.positions).any():
+        if level:
+            rig, tilt = level_rig(rig, gravity, gravity_sd_deg, max_sd_deg=max_level_sd_deg)
+    trial, offsets, tri = reconstruct(tracks, rig, offsets_s=offsets_s,
+                                      refine=None if drop is None else False,
+                                      max_reprojection_px=max_reprojection_px)
+    motion = trial.motion
+    seen_any = np.isfinite(motion.positions).any(axis=(1, 2))
+    if not seen_any.any():
         raise InvalidInput("no point was seen by two cameras at once: check that the "
                            "calibration belongs to these cameras", source=source,
                            field="tracks")
     # the common time base starts with the earliest camera, possibly before camera 0:
     # trim the frames where nothing was reconstructed, and start the trial's clock at
     # 0 if it would start before (C3D cannot hold negative times)
-    seen_any = np.isfinite(motion.positions).any(axis=(1, 2))
     first, last = np.flatnonzero(seen_any)[[0, -1]]
     motion = motion.slice_frames(int(first), int(last) + 1)
     shift = max(0.0, -motion.t0_s)
     if shift:
         motion = dataclasses.replace(motion, t0_s=motion.t0_s + shift)
     keep = slice(int(first), int(last) + 1)
-    result = dataclasses.replace(
-        result, trial=result.trial.replace(motion=motion),
-        reprojection_px=result.reprojection_px[keep], n_cameras=result.n_cameras[keep])
-    analysis = None
-    if analyze:
-        from gaitscope.pipelines.analyze import analyze_trial
-
-        trial = result.trial if subject is None else result.trial.replace(subject=subject)
-        analysis = analyze_trial(trial, static, cutoff_hz=cutoff_hz,
-                                 measurements=measurements, max_gap_s=max_gap_s)
-    seen = np.isfinite(motion.positions).all(axis=-1)
-    rep = result.reprojection_px[np.isfinite(result.reprojection_px)]
-    quality = {
-        "cameras": list(rig.names),
-        "offsets_ms": (1000 * np.asarray(result.offsets_s)).tolist(),
-        "coverage_pct": {n: float(100 * seen[:, i].mean()) for i, n in enumerate(motion.names)},
-        "reprojection_px_median": float(np.median(rep)) if rep.size else None,
-        "reprojection_px_p95": float(np.percentile(rep, 95)) if rep.size else None,
-        "gravity_m_s2": None if not np.isfinite(gravity).all()
-        else float(np.linalg.norm(gravity)),
-        "gravity_direction_sd_deg": None if not np.isfinite(gravity_sd_deg)
-        else gravity_sd_deg,
-        "levelled_by_deg": tilt,
-        "clock_shift_s": shift,
-    }
-    return MocapResult(result, analysis, gravity, tilt, quality)
-
-
-def write_mocap(result: MocapResult, out_dir: str | os.PathLike[str], *,
-                calibration: str | os.PathLike[str] | None = None) -> list[Path]:
-    """Write the 3D trial (C3D, TRC), the reconstruction report and the analysis.
-
-    ``calibration``: the rig's calibration TOML; the checks of the report written
-    beside it by ``gaitscope calibrate`` go into ``reconstruction.json`` as
-    ``calibration`` (:func:`~gaitscope.pipelines.calibrate.calibration_brief`)."""
-    from gaitscope import io
-    from gaitscope.io.files import atomic_path
-    from gaitscope.pipelines.calibrate import calibration_brief
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    trial: Trial = result.stereo.trial
-    files = []
-    for name, obj in (("trial.c3d", trial), ("trial.trc", trial.motion)):
-        io.write(out / name, obj)
-        files.append(out / name)
-    doc = dict(result.quality)
-    brief = calibration_brief(calibration) if calibration is not None else None
-    if brief is not None:
-        doc["calibration"] = brief
-    with atomic_path(out / "reconstruction.json") as tmp:
-        Path(tmp).write_text(json.dumps(doc, indent=1))
-    files.append(out / "reconstruction.json")
-    if result.analysis is not None:
-        from gaitscope.pipelines.analyze import write_analysis
-
-        files += write_analysis(result.analysis, out)
-    return files
+    trial = trial.replace(motion=motion, subject=subject if subject is not None
+                          else trial.subject)
+    analysis = analyze_trial(trial, static, cutoff_hz=cutoff_hz, measurements=measurements,
+                             fill_gaps_s=fill_gaps_s) if analyze else None
+    result = MocapResult(trial, offsets, tri.reprojection_px[keep], tri.n_cameras[keep],
+                         analysis, gravity, tilt)
+    result.quality = _quality(rig, result, gravity_sd_deg, shift)
+    return result
 
 
 def run_mocap_people(detections: list[list[np.ndarray]], names: tuple[str, ...],
                      rig: CameraRig, *, rate_hz: float, offsets_s: np.ndarray | None = None,
-                     associator: object | None = None, **options: object
+                     associator: PersonAssociator | None = None, **options: Any
                      ) -> list[MocapResult]:
     """Markerless capture of several people: associate, then reconstruct each.
 
@@ -268,8 +283,7 @@ def run_mocap_people(detections: list[list[np.ndarray]], names: tuple[str, ...],
         whole-frame part is undone before the people are associated, the sub-frame
         part by the resampling of :func:`run_mocap`.
     associator
-        A :class:`gaitscope.camera.associate.PersonAssociator` (default settings if
-        None).
+        A :class:`~gaitscope.camera.PersonAssociator` (default settings if None).
     options
         Passed to :func:`run_mocap` (``cutoff_hz``, ``analyze`` …).
 
@@ -278,10 +292,6 @@ def run_mocap_people(detections: list[list[np.ndarray]], names: tuple[str, ...],
     list of MocapResult
         One per person found, in order of first appearance.
     """
-    import dataclasses
-
-    from gaitscope.camera.associate import PersonAssociator
-
     if len(detections) != len(rig):
         raise InvalidInput(f"{len(detections)} cameras of detections but {len(rig)} in the "
                            "calibration", source=_SOURCE, field="cameras")
@@ -299,9 +309,217 @@ def run_mocap_people(detections: list[list[np.ndarray]], names: tuple[str, ...],
     assoc = associator if associator is not None else PersonAssociator()
     assoc.fit(aligned, rig, rate_hz=rate_hz, names=names)
     residual = off - (shift - shift[0]) / rate_hz
-    results = []
-    for k, person in enumerate(assoc.persons_):
-        person = dataclasses.replace(person, camera_names=rig.names)
-        results.append(run_mocap(person, rig, offsets_s=residual, source=f"person {k + 1}",
-                                 **options))
-    return results
+    return [run_mocap(dataclasses.replace(person, camera_names=rig.names), rig,
+                      offsets_s=residual, source=f"person {k + 1}", **options)
+            for k, person in enumerate(assoc.persons_)]
+
+
+def write_mocap(result: MocapResult, folder: str | os.PathLike[str], *,
+                calibration: str | os.PathLike[str] | None = None) -> list[Path]:
+    """Write the 3D trial (C3D, TRC), the reconstruction report and the analysis into
+    ``folder``; returns the files.
+
+    ``calibration``: the rig's calibration TOML, whose report's checks go into
+    ``reconstruction.json`` as ``calibration`` (when the result does not hold them)."""
+    out = Path(folder)
+    files = []
+    for name, obj in ((TRIAL_C3D, result.trial), (TRIAL_TRC, result.trial.motion)):
+        io.write(out / name, obj)
+        files.append(out / name)
+    doc = dict(result.quality)
+    if "calibration" not in doc and calibration is not None:
+        brief = calibration_brief(calibration)
+        if brief is not None:
+            doc["calibration"] = brief
+    files.append(write_json(out, RECONSTRUCTION_JSON, doc))
+    if result.analysis is not None:
+        files += write_analysis(result.analysis, out)
+    return files
+
+
+def mocap_row(result: MocapResult) -> tuple[dict[str, Any], list[str]]:
+    """The analysis's cohort row, with the reconstruction's quality columns and flags
+    (``reprojection_high`` above 2 px median, ``low_coverage`` when the points are seen
+    in less than half the walk)."""
+    row, flags = analysis_row(result.analysis) if result.analysis is not None \
+        else ({"model": ""}, ["no_analysis"])
+    q = result.quality
+    cov = list(q["coverage_pct"].values())
+    median_cov = float(np.median(cov)) if cov else None
+    row.update(reprojection_px_median=q["reprojection_px_median"],
+               coverage_min_pct=float(min(cov)) if cov else None,
+               coverage_median_pct=median_cov, gravity_m_s2=q["gravity_m_s2"])
+    if row["reprojection_px_median"] is not None and row["reprojection_px_median"] > 2.0:
+        flags.append("reprojection_high")
+    if median_cov is not None and median_cov < 50.0:
+        flags.append("low_coverage")
+    return row, flags
+
+
+# -- the set-up ----------------------------------------------------------------------------
+def _offsets(text: str | None) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        return np.array([float(v) / 1000.0 for v in text.split(",")])
+    except ValueError:
+        raise InvalidInput(f"expected comma-separated milliseconds, got {text!r}",
+                           source=_SOURCE, field="offsets_ms") from None
+
+
+def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
+    tracks, folders = inputs["tracks"], inputs["keypoints"]
+    if (tracks is None) == (not folders):
+        raise InvalidInput("give either tracks (a track file) or keypoints (one OpenPose "
+                           "folder per camera)", source=_SOURCE, field="tracks")
+    rig = io.read_rig(inputs["calibration"])
+    rate = options["rate_hz"]
+    if folders and rate is None:
+        raise InvalidInput("OpenPose JSON stores no frame rate; give rate_hz (--rate-hz)",
+                           source=_SOURCE, field="rate_hz")
+    data: dict[str, Any] = {"rig": rig, "source": join_paths(tracks or folders),
+                            "calibration": calibration_brief(inputs["calibration"])}
+    if options["people"]:
+        if not folders:
+            raise InvalidInput("several people need keypoints (one OpenPose folder per "
+                               "camera)", source=_SOURCE, field="people")
+        data["people"] = read_openpose_people(folders)
+    elif tracks is not None:
+        data["tracks"] = io.read(tracks)
+    else:
+        kp = read_openpose(list(folders), rate_hz=rate)
+        if kp.n_cameras == len(rig):               # folders are in the rig's camera order
+            kp = dataclasses.replace(kp, camera_names=rig.names)
+        data["tracks"] = kp
+    data["drop"] = io.read(inputs["drop"]) if inputs["drop"] is not None else None
+    subject = None
+    if inputs["subject"] is not None:
+        subject = getattr(io.read(inputs["subject"]), "subject", None)
+        if subject is None:
+            raise InvalidInput("holds no subject measurements", source=inputs["subject"],
+                               field="PROCESSING")
+    data["subject"] = subject
+    return data
+
+
+def _compute(data: Mapping[str, Any], options: Mapping[str, Any]
+             ) -> MocapResult | list[MocapResult]:
+    common = {"cutoff_hz": options["cutoff_hz"], "fill_gaps_s": options["fill_gaps_s"],
+              "max_reprojection_px": options["max_reprojection_px"],
+              "measurements": measurements_from(options["measure"]) or None,
+              "subject": data["subject"]}
+    offsets = _offsets(options["offsets_ms"])
+    if "people" in data:
+        drop = data["drop"]
+        if drop is not None:
+            offsets = DropSync().fit(drop, drop.rate_hz).offsets_s_
+        detections, names = data["people"]
+        results = run_mocap_people(detections, names, data["rig"], rate_hz=options["rate_hz"],
+                                   offsets_s=offsets, **common)
+    else:
+        results = [run_mocap(data["tracks"], data["rig"], drop=data["drop"], offsets_s=offsets,
+                             level=options["level"], source=data["source"], **common)]
+    for r in results:
+        if data["calibration"] is not None:
+            r.quality["calibration"] = data["calibration"]
+    return results if "people" in data else results[0]
+
+
+def _write(result: MocapResult | list[MocapResult], folder: ResultFolder,
+           options: Mapping[str, Any]) -> None:
+    if isinstance(result, MocapResult):
+        write_mocap(result, folder.path)
+        return
+    for k, r in enumerate(result):
+        write_mocap(r, folder.subfolder(f"person_{k + 1}", "mocap", options=options))
+
+
+def _summary(result: MocapResult | list[MocapResult], inputs: Mapping[str, Any]) -> Summary:
+    if not isinstance(result, MocapResult):
+        out = Summary(lines=[f"{len(result)} people found"])
+        for k, r in enumerate(result):
+            a = r.analysis
+            out.lines.append(f"person {k + 1}: {a.model} angles, speed "
+                             f"{a.parameters.speed_m_s:.2f} m/s, {len(a.trial.events)} events "
+                             f"→ person_{k + 1}")
+        return out
+    q = result.quality
+    out = Summary(lines=[
+        f"{len(q['cameras'])} cameras, offsets " + ", ".join(f"{v:.1f}" for v in q["offsets_ms"])
+        + f" ms; reprojection median {q['reprojection_px_median']:.2f} px, 95 % "
+          f"{q['reprojection_px_p95']:.2f} px"])
+    if q["gravity_m_s2"] is not None:
+        out.lines.append(f"dropped object: g = {q['gravity_m_s2']:.2f} m/s² (scale check), "
+                         f"floor levelled by {q['levelled_by_deg']:.2f}°")
+    cov = q["coverage_pct"]
+    out.lines.append(f"{len(cov)} points, seen {min(cov.values()):.0f}–{max(cov.values()):.0f} "
+                     "% of frames")
+    a = result.analysis
+    out.lines.append(f"{a.model} angles; speed {a.parameters.speed_m_s:.3f} m/s, cadence "
+                     f"{a.parameters.cadence_steps_min:.1f} steps/min, {len(a.trial.events)} "
+                     "events")
+    return out
+
+
+def discover(root: Path, exclude: Sequence[Path] = ()) -> list[tuple[Path, dict[str, Any]]]:
+    """Every folder holding ``calibration.toml`` and a track file (``markers.npz`` or
+    ``tracks.npz``, with ``drop.npz`` when there), or ``keypoints/`` with one OpenPose
+    folder per camera (named as the calibration's cameras)."""
+    found = []
+    for folder, inputs in discover_folders(SETUP, root, exclude):
+        if "tracks" not in inputs:
+            cams = folder / "keypoints"
+            if not cams.is_dir():
+                continue
+            try:
+                names = io.read_rig(inputs["calibration"]).names
+            except InvalidInput:
+                names = ()
+            if not names or not all((cams / n).is_dir() for n in names):
+                continue
+            inputs["keypoints"] = [cams / n for n in names]
+        found.append((folder, inputs))
+    return found
+
+
+SETUP = Setup(
+    name="mocap",
+    help="Reconstruct 3D trajectories from 2D tracks and a calibration, then analyse the walk.",
+    inputs=(
+        Input("calibration", "The rig's calibration TOML (from gaitscope calibrate).",
+              required=True, layout=("calibration.toml",)),
+        Input("tracks", "2D tracks of every camera: a gaitscope track file (.npz).",
+              layout=("markers.npz", "tracks.npz")),
+        Input("keypoints", "An OpenPose JSON folder per camera, in the calibration's camera "
+              "order (repeat the option).", kind="files"),
+        Input("drop", "The dropped object's 2D tracks (.npz): synchronises the cameras and "
+              "levels the floor with gravity.", layout=("drop.npz",)),
+        Input("subject", "A C3D holding the subject's measurements (e.g. the static trial)."),
+    ),
+    options=(
+        Option("rate_hz", "Frame rate of OpenPose JSON (which stores none), Hz."),
+        Option("offsets_ms", "Known camera start offsets, ms, comma-separated (instead of a "
+               "dropped object).", None, str),
+        MEASURE,
+        Option("cutoff_hz", "Low-pass before the analysis, Hz.",
+               default_of(run_mocap, "cutoff_hz")),
+        Option("fill_gaps_s", "Fill occlusion gaps up to this long before the analysis, s.",
+               default_of(run_mocap, "fill_gaps_s")),
+        Option("max_reprojection_px", "Leave out a camera whose view of a point is this far "
+               "from the others', px.", default_of(run_mocap, "max_reprojection_px")),
+        Option("level", "Level the floor with the dropped object's gravity.",
+               default_of(run_mocap, "level"), bool),
+        Option("people", "OpenPose input: capture every person (associated across cameras "
+               "and over time), each into out/person_N.", False, bool, batch=False),
+    ),
+    output=Output(Path("mocap"), "Folder for the 3D trial and its analysis."),
+    kind=lambda options: "session" if options.get("people") else "mocap",
+    read=_read,
+    compute=_compute,
+    write=_write,
+    summary=_summary,
+    row=mocap_row,
+    discover=discover,
+    status="reconstructing and analysing…",
+)
+"""Motion capture with a calibrated camera rig."""

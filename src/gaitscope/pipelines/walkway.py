@@ -1,13 +1,13 @@
 """One camera facing a pressure walkway: an individual skeleton and its bone lengths
 (seed 000).
 
-Steps: the walkway's footprints (steps, the pressure peak M of each, the moments of
-equal load); temporal fusion (the camera frames of those moments, T1); spatial fusion
-(the frame image against eq. 2, γ ratios, M → camera coordinates, eq. 6); the paper's
-skeleton geometry at each equal-load frame (eqs. 3, 7–13, hips and shoulders from their
-keypoints' directions); and, beyond the paper, the least-squares bone lengths over the
-whole pass (:class:`~gaitscope.tactile.PassBoneFit`), which needs no camera position
-adjustment.
+Steps (:func:`run_walkway`): the walkway's footprints (steps, the pressure peak M of
+each, the moments of equal load); temporal fusion (the camera frames of those moments,
+T1, refined by the feet's stances); spatial fusion (the frame image against eq. 2, γ
+ratios, M → camera coordinates, eq. 6); the paper's skeleton geometry at each equal-load
+frame (eqs. 3, 7–13, hips and shoulders from their keypoints' directions); and, beyond
+the paper, the least-squares bone lengths over the whole pass
+(:class:`~gaitscope.tactile.PassBoneFit`), which needs no camera position adjustment.
 
 The walkway's frame is ``frame_size_m`` (seed 000: 2035 × 455 mm) with the sensing area
 centred in it unless ``sensing_offset_m`` is given.  The camera stands on the walker's
@@ -16,19 +16,51 @@ right (``side="R"``: the subject crosses the image left to right) or left.
 
 from __future__ import annotations
 
-import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from gaitscope import io
 from gaitscope.data import Camera, Keypoints2D, Pressure
+from gaitscope.detect.pose import MediaPipePose, detect_frames
 from gaitscope.errors import InvalidInput
+from gaitscope.io.corners import read_frame_corners
+from gaitscope.io.openpose import read_openpose
+from gaitscope.io.video import iter_frames
+from gaitscope.pipelines.setup import (
+    Input,
+    Option,
+    Output,
+    Setup,
+    Summary,
+    SummaryTable,
+    default_of,
+)
+from gaitscope.results import ResultFolder, write_json
+from gaitscope.results.layout import BONES_JSON
+from gaitscope.tactile import (
+    JOINTS_2D,
+    LENGTH_NAMES,
+    FootprintAnalysis,
+    PassBoneFit,
+    TemporalFusion,
+    WalkwaySkeleton,
+    eq2_deviation,
+    forefoot_anchors,
+    frame_gammas,
+    image_coordinates,
+    sensing_columns,
+    walkway_rays,
+    walkway_to_camera,
+)
 
-__all__ = ["WalkwayResult", "read_corners", "run_walkway", "write_walkway"]
+__all__ = ["WalkwayResult", "run_walkway", "write_walkway", "walkway_row", "SETUP"]
 
-_SOURCE = "pipelines.walkway"
+_SOURCE = "walkway"
 
 
 @dataclass
@@ -65,23 +97,8 @@ class WalkwayResult:
     paper_per_frame_m: dict[str, np.ndarray]
     fit_lengths_m: dict[str, float] | None
     fit_sd_m: dict[str, float] | None
-    steps: list[dict]
+    steps: list[dict[str, Any]]
     notes: list[str] = field(default_factory=list)
-
-
-def read_corners(path: str | os.PathLike[str]) -> np.ndarray:
-    """The frame corners a', b', c', d' in the image from a JSON file
-    ``{"a": [u, v], "b": …, "c": …, "d": …}`` (pixels), as ``(4, 2)``."""
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-        px = np.array([doc[k] for k in "abcd"], dtype=float)
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InvalidInput(f"expected corners a, b, c, d as [u, v] ({exc})", source=path,
-                           field="corners") from None
-    if px.shape != (4, 2) or not np.isfinite(px).all():
-        raise InvalidInput(f"expected corners a, b, c, d as finite [u, v], got shape "
-                           f"{px.shape}", source=path, field="corners")
-    return px
 
 
 def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
@@ -92,57 +109,91 @@ def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
     return keypoints.xy[0][:, [keypoints.names.index(n) for n in names]]
 
 
-def _sensing_columns(pressure: Pressure, corners_px: np.ndarray, length_m: float,
-                     width_m: float, offset_m) -> tuple[float, float]:
-    """Image column range ``(u_min, u_max)`` of the walkway's sensing area, through the
-    homography of the frame's corners (a = (0, W), b = (0, 0), c = (L, 0), d = (L, W))."""
-    import cv2
-
-    frame = np.float32([[0, width_m], [0, 0], [length_m, 0], [length_m, width_m]])
-    H = cv2.getPerspectiveTransform(frame, np.float32(corners_px))
-    rows, cols = pressure.kpa.shape[1:]
-    pr, pc = np.broadcast_to(np.asarray(pressure.pitch_m, float), (2,))
-    o = np.asarray(offset_m, float)
-    area = np.float32([[o, o + [rows * pr, 0], o + [rows * pr, cols * pc], o + [0, cols * pc]]])
-    u = cv2.perspectiveTransform(area, H)[0][:, 0]
-    return float(u.min()), float(u.max())
+def _check(keypoints: Keypoints2D, corners_px: np.ndarray, side: str) -> np.ndarray:
+    if side not in ("R", "L"):
+        raise InvalidInput(f"expected 'R' or 'L', got {side!r}", source=_SOURCE, field="side")
+    if not isinstance(keypoints, Keypoints2D) or keypoints.n_cameras != 1:
+        raise InvalidInput("expected the 2D keypoints of one camera", source=_SOURCE,
+                           field="keypoints")
+    corners_px = np.asarray(corners_px, dtype=float)
+    if corners_px.shape != (4, 2) or not np.isfinite(corners_px).all():
+        raise InvalidInput(f"expected (4, 2) finite pixels, got {corners_px.shape}",
+                           source=_SOURCE, field="corners")
+    return corners_px
 
 
-def _forefoot_anchors(fa, t_s: np.ndarray, side: str, size: np.ndarray,
-                      fraction: float = 0.2, margin: int = 3) -> np.ndarray:
-    """M of each step at the camera frames (walkway times ``t_s``) in which its forefoot
-    carries at least ``fraction`` of its largest load — the toe is planted, so the
-    ankle–M distance is the foot's.  ``(frames, 2, 3)`` (R, L), NaN elsewhere; the
-    sub-sensel peak (``m_refined_m``), turned into the near/far frame for ``side``.
-    A step touching the mat's border still anchors if it is as long as the whole steps
-    (≥ 90 % of their median: only its side was clipped) and its peak lies ``margin``
-    sensels or more inside the sensing area; a step cut short along the walk does not
-    (its peak may be a heel's)."""
-    m = np.full((len(t_s), 2, 3), np.nan)
-    rows, cols = fa.labels_.shape[-2:]
-    whole = [s.length_m for s in fa.steps_ if not s.on_edge]
-    for s in fa.steps_:
-        fore = s.region_force_n[:, 2]
-        if s.on_edge:            # cut by the mat's border: usable if only the side was
-            r, c = s.m_sensel    # touched — as long as a whole step, peak well inside
-            if (not whole or s.length_m < 0.9 * float(np.median(whole))
-                    or min(r, c, rows - 1 - r, cols - 1 - c) < margin):
-                continue
-        if not fore.max() > 0:
-            continue
-        load = np.interp(t_s, fa.times_s_, fore, left=0.0, right=0.0)
-        xy = s.m_refined_m if side == "R" else size - s.m_refined_m
-        m[load >= fraction * fore.max(), "RL".index(s.side)] = [*xy, 0.0]
-    return m
+def _equal_load_frames(fa: FootprintAnalysis, tf: TemporalFusion, keypoints: Keypoints2D,
+                       side: str, size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Camera frames of the equal-load moments with both feet on the walkway, and the two
+    feet's M then ``(frames, 2, 2)`` (near, far), walkway metres."""
+    frames, m_walkway = [], []
+    for t in fa.equal_load_s_:
+        k = int(round((t - tf.offset_s_) * keypoints.rate_hz))
+        on = {s.side: s.m_m for s in fa.steps_ if s.start_s <= t <= s.end_s}
+        if 0 <= k < keypoints.n_frames and {"R", "L"} <= set(on):
+            frames.append(k)
+            m = np.array([on["R"], on["L"]])
+            m_walkway.append(m if side == "R" else size - m)
+    if not frames:
+        raise InvalidInput("no equal-load moment falls within the camera's recording with "
+                           "both feet on the walkway", source=_SOURCE, field="keypoints")
+    return np.array(frames), np.array(m_walkway)
+
+
+def _paper_lengths(camera: Camera, corners_px: np.ndarray, uv: np.ndarray, frames: np.ndarray,
+                   m_walkway: np.ndarray, side: str, focal_m: float, length_m: float,
+                   width_m: float, notes: list[str]
+                   ) -> tuple[float, np.ndarray, dict[str, np.ndarray]]:
+    """Spatial fusion and the paper's skeleton at the equal-load frames: eq. (2)'s
+    deviation, the γ ratios and the per-frame bone lengths."""
+    corners = image_coordinates(camera, corners_px, focal_m=focal_m)
+    dev = float(eq2_deviation(corners))
+    if dev > 0.02:
+        notes.append(f"the frame image breaks eq. (2) by {100 * dev:.1f} %: the camera is not "
+                     "adjusted as seed 000 needs; trust the least-squares lengths")
+    g = frame_gammas(corners, length_m=length_m)
+    m_o1 = walkway_to_camera(m_walkway, corners, g, focal_m=focal_m, length_m=length_m,
+                             width_m=width_m)
+    image = image_coordinates(camera, uv[frames], focal_m=focal_m)
+    if side == "L":                      # the paper's right = the near side
+        swap = np.arange(12).reshape(6, 2)[:, ::-1].ravel()
+        image, m_o1 = image[:, swap], m_o1[:, ::-1]
+    sk = WalkwaySkeleton(focal_m, proximal="keypoints").solve(image, m_o1)
+    return dev, g, {b: np.asarray(v) for b, v in sk.bone_lengths_m_.items()}
+
+
+def _least_squares(fa: FootprintAnalysis, tf: TemporalFusion, camera: Camera,
+                   corners_px: np.ndarray, uv: np.ndarray, side: str, size: np.ndarray,
+                   pass_step: int, notes: list[str]
+                   ) -> tuple[dict[str, float] | None, dict[str, float] | None]:
+    """Bone lengths and their SD by least squares over every ``pass_step``-th frame
+    showing at least 4 of the 12 joints (None with a note when there is too little)."""
+    idx = np.arange(0, len(uv), max(1, int(pass_step)))
+    idx = idx[np.isfinite(uv[idx]).all(axis=-1).sum(axis=1) >= 4]
+    m = forefoot_anchors(fa, tf.camera_to_walkway_s(idx), side, size)
+    if len(idx) < 5 or np.isfinite(m).all(-1).sum() < 2:
+        notes.append("fewer than 5 frames show the joints, or fewer than 2 show a planted "
+                     "forefoot: no least-squares fit")
+        return None, None
+    rays, centre = walkway_rays(camera, corners_px, uv[idx], length_m=size[0],
+                                width_m=size[1])
+    try:
+        fit = PassBoneFit().fit(rays, centre, m, near_side="RL".index(side))
+    except InvalidInput as e:
+        notes.append(f"no least-squares fit: {e}")
+        return None, None
+    return (dict(zip(LENGTH_NAMES, map(float, fit.lengths_m_), strict=True)),
+            dict(zip(LENGTH_NAMES, map(float, fit.lengths_sd_m_), strict=True)))
 
 
 def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
                 corners_px: np.ndarray, *, frame_size_m: tuple[float, float] = (2.035, 0.455),
                 sensing_offset_m: tuple[float, float] | None = None, focal_m: float = 0.027,
                 side: str = "R", fit_pass: bool = True, pass_step: int = 2,
-                refine_clock: bool = True, distance_cutoff_hz: float | None = None,
-                stance_cutoff_hz: float | None = None) -> WalkwayResult:
-    """Bone lengths of the subject who crossed the walkway.
+                refine_clock: bool = True, smooth: bool = False,
+                distance_cutoff_hz: float = 3.0, stance_cutoff_hz: float = 4.0
+                ) -> WalkwayResult:
+    """Bone lengths of the subject who crossed the walkway (module notes).
 
     Parameters
     ----------
@@ -161,41 +212,19 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         The lens' focal length in metres (seed 000: 27 mm), for the image-plane units.
     side
         ``"R"`` (camera on the walker's right) or ``"L"``.
-    refine_clock
-        Refine T1 by the feet's stance intervals (beyond the paper; ``False`` = the
-        paper's equal-load moments alone, ~40 ms late on the twin).
-    distance_cutoff_hz, stance_cutoff_hz
-        Low-pass the feet distance (the paper's moments) and the foot tracks (the
-        stance refinement) first; ``None`` = raw, as the paper.  For detector
-        keypoints 3 and 4 Hz (``bench/walkway_twin.py``, noisy-keypoint study).
     fit_pass, pass_step
         Also run the least-squares fit (beyond the paper) on every ``pass_step``-th
         camera frame showing at least 4 of the 12 joints; joints a detector hides drop
         out, and M anchors the scale in every frame whose forefoot is planted.
+    refine_clock
+        Refine T1 by the feet's stance intervals (beyond the paper; ``False`` = the
+        paper's equal-load moments alone, ~40 ms late on the twin).
+    smooth, distance_cutoff_hz, stance_cutoff_hz
+        Low-pass the feet distance (the paper's moments) and the foot tracks (the
+        stance refinement) at these cut-offs first, for detector keypoints (measured on
+        the twin's noisy keypoints, ``bench/walkway_twin.py``); off: raw, as the paper.
     """
-    from gaitscope.tactile import (
-        JOINTS_2D,
-        LENGTH_NAMES,
-        FootprintAnalysis,
-        PassBoneFit,
-        TemporalFusion,
-        WalkwaySkeleton,
-        eq2_deviation,
-        frame_gammas,
-        image_coordinates,
-        walkway_rays,
-        walkway_to_camera,
-    )
-
-    if side not in ("R", "L"):
-        raise InvalidInput(f"expected 'R' or 'L', got {side!r}", source=_SOURCE, field="side")
-    if not isinstance(keypoints, Keypoints2D) or keypoints.n_cameras != 1:
-        raise InvalidInput("expected the 2D keypoints of one camera", source=_SOURCE,
-                           field="keypoints")
-    corners_px = np.asarray(corners_px, dtype=float)
-    if corners_px.shape != (4, 2) or not np.isfinite(corners_px).all():
-        raise InvalidInput(f"expected (4, 2) finite pixels, got {corners_px.shape}",
-                           source=_SOURCE, field="corners")
+    corners_px = _check(keypoints, corners_px, side)
     L, W = (float(v) for v in frame_size_m)
     if sensing_offset_m is None:
         rows, cols = pressure.kpa.shape[1:]
@@ -205,76 +234,31 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
     fa = FootprintAnalysis(sensing_offset_m=tuple(sensing_offset_m)).fit(pressure)
     # gait is periodic: T1 is ambiguous by a step unless the camera counts only the
     # double supports the walkway sees — those with both feet over the sensing area's
-    # image columns (the area mapped into the image through the frame corners)
-    # then the stance of every step wholly on the sensing area refines the clock
-    # (beyond the paper: removes the widest-feet ≠ equal-load bias, tactile.temporal)
+    # image columns; then the stance of every step wholly on the sensing area refines
+    # the clock (beyond the paper: removes the widest-feet ≠ equal-load bias)
     stance = [(s.side, s.onset_s, s.offset_s) for s in fa.steps_ if not s.on_edge]
-    tf = TemporalFusion(cutoff_hz=distance_cutoff_hz, stance_cutoff_hz=stance_cutoff_hz).fit(
+    tf = TemporalFusion(cutoff_hz=distance_cutoff_hz if smooth else None,
+                        stance_cutoff_hz=stance_cutoff_hz if smooth else None).fit(
         keypoints, fa.equal_load_s_, steps=stance if refine_clock else None,
-        roi_x_px=_sensing_columns(pressure, corners_px, L, W, sensing_offset_m))
-    rate = keypoints.rate_hz
-    # camera frames of the equal-load moments, and the two feet's M then
+        roi_x_px=sensing_columns(pressure, corners_px, L, W, sensing_offset_m))
     size = np.array([L, W])
-    frames, m_walkway = [], []
-    for t in fa.equal_load_s_:
-        k = int(round((t - tf.offset_s_) * rate))
-        on = {s.side: s.m_m for s in fa.steps_ if s.start_s <= t <= s.end_s}
-        if 0 <= k < keypoints.n_frames and {"R", "L"} <= set(on):
-            frames.append(k)
-            m = np.array([on["R"], on["L"]])
-            m_walkway.append(m if side == "R" else size - m)
-    if not frames:
-        raise InvalidInput("no equal-load moment falls within the camera's recording with "
-                           "both feet on the walkway", source=_SOURCE, field="keypoints")
-    frames = np.array(frames)
-    corners = image_coordinates(camera, corners_px, focal_m=focal_m)
-    dev = float(eq2_deviation(corners))
-    if dev > 0.02:
-        notes.append(f"the frame image breaks eq. (2) by {100 * dev:.1f} %: the camera is not "
-                     "adjusted as seed 000 needs; trust the least-squares lengths")
-    g = frame_gammas(corners, length_m=L)
-    m_o1 = walkway_to_camera(np.array(m_walkway), corners, g, focal_m=focal_m, length_m=L,
-                             width_m=W)
+    frames, m_walkway = _equal_load_frames(fa, tf, keypoints, side, size)
     uv = _uv(keypoints, JOINTS_2D)
-    image = image_coordinates(camera, uv[frames], focal_m=focal_m)
-    if side == "L":                      # the paper's right = the near side
-        swap = np.arange(12).reshape(6, 2)[:, ::-1].ravel()
-        image, m_o1 = image[:, swap], m_o1[:, ::-1]
-    sk = WalkwaySkeleton(focal_m, proximal="keypoints").solve(image, m_o1)
-    per_frame = {b: np.asarray(v) for b, v in sk.bone_lengths_m_.items()}
+    dev, g, per_frame = _paper_lengths(camera, corners_px, uv, frames, m_walkway, side,
+                                       focal_m, L, W, notes)
     paper = {b: float(np.nanmedian(v)) if np.isfinite(v).any() else float("nan")
              for b, v in per_frame.items()}
-    fit_l = fit_sd = None
-    if fit_pass:
-        idx = np.arange(0, keypoints.n_frames, max(1, int(pass_step)))
-        idx = idx[np.isfinite(uv[idx]).all(axis=-1).sum(axis=1) >= 4]
-        m = _forefoot_anchors(fa, tf.camera_to_walkway_s(idx), side, size)
-        if len(idx) < 5 or np.isfinite(m).all(-1).sum() < 2:
-            notes.append("fewer than 5 frames show the joints, or fewer than 2 show a "
-                         "planted forefoot: no least-squares fit")
-        else:
-            rays, centre = walkway_rays(camera, corners_px, uv[idx], length_m=L, width_m=W)
-            try:
-                fit = PassBoneFit().fit(rays, centre, m, near_side="RL".index(side))
-            except InvalidInput as e:
-                notes.append(f"no least-squares fit: {e}")
-            else:
-                fit_l = dict(zip(LENGTH_NAMES, map(float, fit.lengths_m_), strict=True))
-                fit_sd = dict(zip(LENGTH_NAMES, map(float, fit.lengths_sd_m_), strict=True))
+    fit_l, fit_sd = _least_squares(fa, tf, camera, corners_px, uv, side, size, pass_step,
+                                   notes) if fit_pass else (None, None)
     steps = [{"side": s.side, "start_s": float(s.start_s), "end_s": float(s.end_s),
               "m_m": [float(v) for v in s.m_m]} for s in fa.steps_]
     return WalkwayResult(float(tf.offset_s_), dev, tuple(float(v) for v in g), frames, paper,
                          per_frame, fit_l, fit_sd, steps, notes)
 
 
-def write_walkway(result: WalkwayResult, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write ``bones.json`` (lengths in mm, T1, eq. 2 check, steps) into ``out_dir``."""
-    from gaitscope.io.files import atomic_path
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-
-    def mm(d):
+def write_walkway(result: WalkwayResult, folder: str | os.PathLike[str]) -> list[Path]:
+    """Write ``bones.json`` (lengths in mm, T1, eq. 2 check, steps) into ``folder``."""
+    def mm(d: dict[str, float] | None) -> dict[str, float | None] | None:
         return None if d is None else {k: None if not np.isfinite(v) else round(1e3 * v, 2)
                                        for k, v in d.items()}
 
@@ -284,6 +268,98 @@ def write_walkway(result: WalkwayResult, out_dir: str | os.PathLike[str]) -> lis
            "bone_lengths_mm_least_squares": mm(result.fit_lengths_m),
            "bone_lengths_sd_mm_least_squares": mm(result.fit_sd_m),
            "steps": result.steps, "notes": result.notes}
-    with atomic_path(out / "bones.json") as tmp:
-        Path(tmp).write_text(json.dumps(doc, indent=1))
-    return [out / "bones.json"]
+    return [write_json(folder, BONES_JSON, doc)]
+
+
+def walkway_row(result: WalkwayResult) -> tuple[dict[str, Any], list[str]]:
+    """A cohort row: T1, eq. (2)'s deviation, the bone lengths (mm) of both methods;
+    flags ``eq2_off`` (deviation above 5 %) and ``notes``."""
+    def mm(v: float) -> float | None:
+        return 1e3 * float(v) if np.isfinite(v) else None
+
+    row = {"model": "walkway", "t1_s": result.t1_s if np.isfinite(result.t1_s) else None,
+           "eq2_deviation": result.eq2_deviation,
+           **{f"bone_{k}_mm": mm(v) for k, v in result.paper_lengths_m.items()},
+           **{f"bone_{k}_ls_mm": mm(v) for k, v in (result.fit_lengths_m or {}).items()}}
+    flags = ["eq2_off"] if result.eq2_deviation > 0.05 else []
+    if result.notes:
+        flags.append("notes")
+    return row, flags
+
+
+# -- the set-up ----------------------------------------------------------------------------
+def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
+    if (inputs["keypoints"] is None) == (inputs["video"] is None):
+        raise InvalidInput("give either keypoints (an OpenPose folder) or a video",
+                           source=_SOURCE, field="keypoints")
+    rate = options["rate_hz"]
+    if inputs["keypoints"] is not None:
+        kp = read_openpose(inputs["keypoints"], rate_hz=rate)
+    else:
+        kp = detect_frames(MediaPipePose(), iter_frames(inputs["video"]), rate_hz=rate)
+    return {"pressure": io.read(inputs["pressure"]),
+            "camera": io.read_rig(inputs["camera"], field="camera")[0],
+            "corners": read_frame_corners(inputs["corners"]), "keypoints": kp}
+
+
+def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> WalkwayResult:
+    return run_walkway(data["pressure"], data["keypoints"], data["camera"], data["corners"],
+                       side=options["side"], fit_pass=options["fit"], smooth=options["smooth"])
+
+
+def _write(result: WalkwayResult, folder: ResultFolder, options: Mapping[str, Any]) -> None:
+    write_walkway(result, folder.path)
+
+
+def _summary(result: WalkwayResult, inputs: Mapping[str, Any]) -> Summary:
+    def mm(v: float | None) -> str:
+        return "—" if v is None or not np.isfinite(v) else f"{1e3 * v:.1f}"
+
+    table = SummaryTable("bone lengths, mm", ("bone", "equal-load frames (median)",
+                                              "least squares ± SD"))
+    fit_l, fit_sd = result.fit_lengths_m or {}, result.fit_sd_m or {}
+    for bone in dict.fromkeys([*result.paper_lengths_m, *fit_l]):
+        ls = mm(fit_l.get(bone))
+        if ls != "—":
+            ls += f" ± {mm(fit_sd.get(bone))}"
+        table.rows.append((bone.replace("_", " "), mm(result.paper_lengths_m.get(bone)), ls))
+    line = (f"T1 = {result.t1_s:.3f} s (walkway time of the first camera frame); eq. (2) "
+            f"deviation {100 * result.eq2_deviation:.2f} %; {len(result.steps)} steps, "
+            f"{len(result.frames)} equal-load frames")
+    return Summary([table], [line], list(result.notes))
+
+
+SETUP = Setup(
+    name="walkway",
+    help="Bone lengths from one camera fused with a pressure walkway.",
+    inputs=(
+        Input("pressure", "The walkway's pressure export (.asf).", required=True,
+              layout=("pressure.asf",)),
+        Input("camera", "Calibration TOML of the camera facing it.", required=True,
+              layout=("camera.toml",)),
+        Input("corners", 'JSON of the frame corners in the image: {"a": [u, v], "b": …, '
+              '"c": …, "d": …} pixels.', required=True, layout=("frame_corners.json",)),
+        Input("keypoints", "OpenPose JSON folder of the camera's 2D joints.", kind="folder",
+              layout=("keypoints",)),
+        Input("video", "Or the camera's video (2D joints by MediaPipe, the [pose] extra)."),
+    ),
+    options=(
+        Option("rate_hz", "Camera frame rate, Hz.", 30.0),
+        Option("side", "R: camera on the walker's right; L: left.",
+               default_of(run_walkway, "side"), str, choices=("R", "L")),
+        Option("smooth", "Low-pass the feet distance and the foot tracks for detector "
+               "keypoints; --raw as the paper.", default_of(run_walkway, "smooth"), bool,
+               flag="--smooth/--raw"),
+        Option("fit", "Also the least-squares bone lengths over the pass.",
+               default_of(run_walkway, "fit_pass"), bool),
+    ),
+    output=Output(Path("walkway"), "Folder for bones.json."),
+    kind="walkway",
+    read=_read,
+    compute=_compute,
+    write=_write,
+    summary=_summary,
+    row=walkway_row,
+    status="fusing the walkway and the camera…",
+)
+"""One camera fused with a pressure walkway."""

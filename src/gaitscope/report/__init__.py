@@ -1,7 +1,8 @@
 """The clinical gait report: one self-contained HTML file per trial or session.
 
 :func:`write_report` reads a result folder — what ``gaitscope analyze``, ``mocap``,
-``rgbd``, ``walkway`` or ``demo`` wrote (:mod:`gaitscope.report.data`) — and writes
+``rgbd``, ``walkway`` or ``demo`` wrote (read by :func:`gaitscope.results.load_result`) —
+and writes
 one HTML page (Jinja2 template ``templates/report.html``, matplotlib figures inline as
 base64 PNG, no external URL): subject and trial header; data quality (coverage per
 point, gaps, reprojection error or depth validity, calibration checks, warnings);
@@ -13,8 +14,6 @@ strip.  :func:`write_pdf` writes the same figures to a PDF.  A batch's output fo
 (``cohort.csv``) gives the cohort report instead (:mod:`gaitscope.report.cohort`).
 """
 
-from gaitscope.report.data import ReportData, find_trials, load_result
 from gaitscope.report.html import build_report, write_pdf, write_report
 
-__all__ = ["ReportData", "build_report", "find_trials", "load_result", "write_pdf",
-           "write_report"]
+__all__ = ["build_report", "write_pdf", "write_report"]

@@ -8,13 +8,12 @@ parameters with their spread as box plots, the per-trial table and the failures.
 trial's own report stays one command away (``gaitscope report OUT/<trial_id>``).
 
 All numbers come from ``cohort.csv`` as the batch wrote it
-(:func:`gaitscope.batch.table.read_cohort_csv`); a corrupt file raises
+(:func:`gaitscope.results.cohort.read_cohort_csv`); a corrupt file raises
 :class:`~gaitscope.errors.InvalidInput` naming it.
 """
 
 from __future__ import annotations
 
-import csv
 import os
 from pathlib import Path
 from typing import Any
@@ -23,11 +22,12 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from gaitscope.errors import InvalidInput
+from gaitscope.report.figures import to_data_uri
 from gaitscope.report.sections import fmt
+from gaitscope.results.cohort import is_cohort_dir, read_cohort_csv, read_failures
+from gaitscope.results.layout import COHORT_CSV, FAILURES_CSV
 
-__all__ = ["COHORT_FILE", "is_cohort_dir", "conditions_of", "cohort_context", "cohort_figure"]
-
-COHORT_FILE = "cohort.csv"
+__all__ = ["conditions_of", "cohort_context", "cohort_figure"]
 
 # (label, unit, decimals, columns averaged per trial: L/R where the table has both)
 MEASURES: tuple[tuple[str, str, str, int, tuple[str, ...]], ...] = (
@@ -37,11 +37,6 @@ MEASURES: tuple[tuple[str, str, str, int, tuple[str, ...]], ...] = (
     ("stance", "stance", "% cycle", 1, ("stance_pct_L", "stance_pct_R")),
     ("gps", "Gait Profile Score", "°", 2, ("gps_deg_L", "gps_deg_R")),
 )
-
-
-def is_cohort_dir(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a batch output folder (it holds ``cohort.csv``)."""
-    return (Path(path) / COHORT_FILE).is_file()
 
 
 def conditions_of(rows: list[dict[str, Any]]) -> list[str]:
@@ -58,20 +53,6 @@ def _trial_value(row: dict[str, Any], columns: tuple[str, ...]) -> float:
     vals = [row.get(c) for c in columns]
     vals = [float(v) for v in vals if isinstance(v, int | float) and np.isfinite(v)]
     return float(np.mean(vals)) if vals else float("nan")
-
-
-def _failures(path: Path) -> list[dict[str, str]]:
-    if not path.is_file():
-        return []
-    from gaitscope.io.files import reading
-
-    with reading(path, "failure list"), open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    if rows and not {"trial_id", "error"} <= set(rows[0]):
-        raise InvalidInput("expected columns trial_id, source, error", source=path,
-                           field="columns")
-    return [{"trial_id": r.get("trial_id") or "", "source": r.get("source") or "",
-             "error": r.get("error") or ""} for r in rows]
 
 
 def cohort_figure(rows: list[dict[str, Any]], conditions: list[str]) -> Figure | None:
@@ -102,19 +83,16 @@ def cohort_context(folder: str | os.PathLike[str]) -> dict[str, Any]:
     InvalidInput
         When ``folder`` holds no ``cohort.csv`` or it (or ``failures.csv``) is corrupt.
     """
-    from gaitscope.batch.table import read_cohort_csv
-    from gaitscope.report.figures import to_data_uri
-
     root = Path(folder)
     if not is_cohort_dir(root):
-        raise InvalidInput(f"no {COHORT_FILE} (not a batch output folder)", source=root,
+        raise InvalidInput(f"no {COHORT_CSV} (not a batch output folder)", source=root,
                            field="files")
-    rows = read_cohort_csv(root / COHORT_FILE)
+    rows = read_cohort_csv(root / COHORT_CSV)
     for k, r in enumerate(rows, start=2):
         if not r.get("trial_id"):
-            raise InvalidInput(f"line {k} has no trial_id", source=root / COHORT_FILE,
+            raise InvalidInput(f"line {k} has no trial_id", source=root / COHORT_CSV,
                                field="trial_id")
-    failures = _failures(root / "failures.csv")
+    failures = read_failures(root / FAILURES_CSV)
     conditions = conditions_of(rows)
     summary = []
     for c in conditions:

@@ -1,6 +1,6 @@
 """The report's figures, drawn with matplotlib (Agg) and embedded as base64 PNG.
 
-Every function takes plain data (a :class:`~gaitscope.report.data.ReportData` or a
+Every function takes plain data (a :class:`~gaitscope.results.ResultData` or a
 part of it) and returns a :class:`matplotlib.figure.Figure`, or ``None`` when there is
 nothing to draw.  Figures are built on :class:`~matplotlib.figure.Figure` directly, not
 through ``pyplot``: no global state, no GUI backend, safe in threads.
@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from gaitscope.report.data import ReportData
+from gaitscope.gait.normative import GPS_VARIABLES
+from gaitscope.results import ResultData
 
 __all__ = ["PANELS", "SIDE_COLOURS", "to_data_uri", "kinematics_figure", "map_figure",
            "stick_strip_figure", "paths_figure", "skeleton_figure", "classification_figure"]
@@ -55,7 +56,7 @@ def to_data_uri(fig: Figure, *, dpi: int = DPI) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _side_curves(data: ReportData, side: str, variable: str) -> np.ndarray | None:
+def _side_curves(data: ResultData, side: str, variable: str) -> np.ndarray | None:
     """``(cycles, points)`` degrees of ``variable`` on ``side``, or None."""
     if side not in data.cycles:
         return None
@@ -67,14 +68,14 @@ def _side_curves(data: ReportData, side: str, variable: str) -> np.ndarray | Non
     return values if np.isfinite(values).any() else None
 
 
-def _toe_off(data: ReportData, side: str) -> float:
+def _toe_off(data: ResultData, side: str) -> float:
     pct = data.toe_off_pct(side)
     if len(pct):
         return float(np.mean(pct))
     return float(data.parameters.get(f"stance_pct_{side}_mean", np.nan))
 
 
-def kinematics_figure(data: ReportData, band: Any) -> Figure | None:
+def kinematics_figure(data: ResultData, band: Any) -> Figure | None:
     """Joint angles over 0–100 % of the gait cycle, per joint and plane.
 
     Each cycle is a faint line, the side's mean a bold one (left red, right green),
@@ -151,7 +152,7 @@ def kinematics_figure(data: ReportData, band: Any) -> Figure | None:
     return fig
 
 
-def map_figure(data: ReportData) -> Figure | None:
+def map_figure(data: ResultData) -> Figure | None:
     """Movement Analysis Profile: each Gait Variable Score (left, right) and the GPS,
     degrees (Baker et al. 2009), from ``parameters.json``.
 
@@ -165,8 +166,6 @@ def map_figure(data: ReportData) -> Figure | None:
     Figure or None
         None when the analysis has no GVS and no GPS.
     """
-    from gaitscope.gait.normative import GPS_VARIABLES
-
     a = data.analysis or {}
     gvs, gps = a.get("gvs_deg") or {}, a.get("gps_deg") or {}
     if not gvs and not gps:
@@ -196,7 +195,7 @@ def _links(names: tuple[str, ...]) -> list[tuple[int, int, str]]:
     return [(index[a], index[b], s) for a, b, s in pairs if a in index and b in index]
 
 
-def _strip_frames(data: ReportData, n: int) -> np.ndarray:
+def _strip_frames(data: ResultData, n: int) -> np.ndarray:
     """``n`` frame indices over the first whole right (else left) cycle, else the trial."""
     m = data.motion
     t = m.times_s
@@ -211,7 +210,7 @@ def _strip_frames(data: ReportData, n: int) -> np.ndarray:
     return np.unique(np.linspace(lo, hi, n).round().astype(int))
 
 
-def stick_strip_figure(data: ReportData, n: int = 6) -> Figure | None:
+def stick_strip_figure(data: ResultData, n: int = 6) -> Figure | None:
     """A strip of ``n`` 3D stick figures over one gait cycle (joint centres joined by
     segments; the points alone when the trial has no joint centres).
 
@@ -262,7 +261,7 @@ def stick_strip_figure(data: ReportData, n: int = 6) -> Figure | None:
     return fig
 
 
-def subject_path_m(data: ReportData) -> np.ndarray | None:
+def subject_path_m(data: ResultData) -> np.ndarray | None:
     """``(frames, 3)`` the subject's pelvis (``mid_hip``, else the hips' mean, else every
     point's mean) in the trial's frame, metres; None without motion."""
     m = data.motion
@@ -275,7 +274,7 @@ def subject_path_m(data: ReportData) -> np.ndarray | None:
         return np.nanmean(m.positions, axis=1)
 
 
-def paths_figure(data: ReportData) -> Figure | None:
+def paths_figure(data: ResultData) -> Figure | None:
     """Top view of the canonical frame (seed 001, eq. 1; floor z = 0): the camera's and
     the subject's paths, metres.
 

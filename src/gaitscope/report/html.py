@@ -13,10 +13,19 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import jinja2
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
+
 from gaitscope.errors import InvalidInput
+from gaitscope.gait.normative import GPS_VARIABLES, default_normative
+from gaitscope.io.files import atomic_path
 from gaitscope.report import figures as fg
 from gaitscope.report import sections as sec
-from gaitscope.report.data import ReportData, find_trials, load_result
+from gaitscope.report.cohort import cohort_context, cohort_figure, conditions_of
+from gaitscope.results import ResultData, find_trials, load_result
+from gaitscope.results.cohort import is_cohort_dir, read_cohort_csv
+from gaitscope.results.layout import COHORT_CSV
 
 __all__ = ["build_report", "write_report", "write_pdf", "trial_context", "trial_figures",
            "NORMAL_SPEED_ND"]
@@ -37,14 +46,14 @@ def _version() -> str:
         return "unknown"
 
 
-def trial_figures(data: ReportData, band: Any = None,
+def trial_figures(data: ResultData, band: Any = None,
                   classification: dict[str, Any] | None = None) -> dict[str, Any]:
     """The trial's matplotlib figures by section name.
 
     Parameters
     ----------
     data
-        The trial (:func:`~gaitscope.report.data.load_result`).
+        The trial (:func:`~gaitscope.results.load_result`).
     band
         The normal band (:class:`~gaitscope.gait.normative.NormativeBand`; default
         :func:`~gaitscope.gait.normative.default_normative` at :data:`NORMAL_SPEED_ND`).
@@ -57,8 +66,6 @@ def trial_figures(data: ReportData, band: Any = None,
         ``kinematics``, ``map``, ``stick``, ``paths``, ``skeleton``, ``classification``
         → :class:`matplotlib.figure.Figure`, or None where there is nothing to draw.
     """
-    from gaitscope.gait.normative import default_normative
-
     band = band if band is not None else default_normative(NORMAL_SPEED_ND, n_points=101)
     out = {"kinematics": fg.kinematics_figure(data, band), "map": fg.map_figure(data),
            "stick": fg.stick_strip_figure(data), "paths": fg.paths_figure(data),
@@ -75,7 +82,7 @@ def trial_figures(data: ReportData, band: Any = None,
     return out
 
 
-def _subject(data: ReportData) -> dict[str, str | None]:
+def _subject(data: ResultData) -> dict[str, str | None]:
     s = data.subject
     if s is None:
         return {"id": None, "height": None, "mass": None}
@@ -83,7 +90,7 @@ def _subject(data: ReportData) -> dict[str, str | None]:
             "mass": sec.fmt(s.mass_kg, 1)}
 
 
-def trial_context(data: ReportData, key: str, *, model: str | os.PathLike[str] | None = None,
+def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] | None = None,
                   band: Any = None) -> dict[str, Any]:
     """Everything the template shows for one trial (figures as ``data:`` URIs).
 
@@ -110,15 +117,13 @@ def trial_context(data: ReportData, key: str, *, model: str | os.PathLike[str] |
     a = data.analysis or {}
     gps = a.get("gps_deg") or {}
     gvs = a.get("gvs_deg") or {}
-    from gaitscope.gait.normative import GPS_VARIABLES
-
     gvs_rows = [{"name": v.replace("_", " "),
                  "L": sec.fmt((gvs.get("L") or {}).get(f"{v}_l"), 2),
                  "R": sec.fmt((gvs.get("R") or {}).get(f"{v}_r"), 2)} for v in GPS_VARIABLES]
     params = data.parameters
     return {
-        "key": key, "name": data.name, "path": str(data.path), "setup": data.setup,
-        "setup_label": sec.SETUPS[data.setup], "subject": _subject(data),
+        "key": key, "name": data.name, "path": str(data.path), "setup": data.kind,
+        "setup_label": data.label, "subject": _subject(data),
         "model": a.get("model"), "files": data.files,
         "facts": sec.quality_facts(data), "points": points,
         "has_depth": any(p["depth_valid"] is not None for p in points),
@@ -135,13 +140,12 @@ def trial_context(data: ReportData, key: str, *, model: str | os.PathLike[str] |
         "bones": sec.bone_rows(data.bones) if data.bones is not None else None,
         "segments": sec.segment_rows(data.analysis),
         "classification": classification,
+        "twin_check": data.twin_check,
         "figures": uris,
     }
 
 
-def _environment():
-    import jinja2
-
+def _environment() -> jinja2.Environment:
     return jinja2.Environment(
         loader=jinja2.PackageLoader("gaitscope.report", "templates"),
         autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.StrictUndefined,
@@ -189,9 +193,6 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
     InvalidInput
         Naming the file and field of a corrupt result file, or the folder holding none.
     """
-    from gaitscope.gait.normative import default_normative
-    from gaitscope.report.cohort import cohort_context, is_cohort_dir
-
     if isinstance(result_dir, str | os.PathLike) and is_cohort_dir(result_dir):
         c = cohort_context(result_dir)                    # a batch's output: one summary
         return _environment().get_template("cohort.html").render(
@@ -212,6 +213,7 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
         title = f"Gait report — {name}"
     return _environment().get_template("report.html").render(
         title=title, trials=trials, version=_version(),
+        has_twin_check=any(t["twin_check"] for t in trials),
         generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         band_source=band.source, normal_ranges_source=sec.NORMAL_RANGES_SOURCE)
 
@@ -238,8 +240,6 @@ def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     InvalidInput
         As :func:`build_report`.
     """
-    from gaitscope.io.files import atomic_path
-
     html = build_report(result_dir, model=model, title=title)
     path = _output(out)
     try:
@@ -270,18 +270,9 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     Path
         ``out``.
     """
-    from matplotlib.backends.backend_pdf import PdfPages
-    from matplotlib.figure import Figure
-
-    from gaitscope.gait.normative import default_normative
-    from gaitscope.io.files import atomic_path
-    from gaitscope.report.cohort import COHORT_FILE, cohort_figure, conditions_of, is_cohort_dir
-
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
     if isinstance(result_dir, str | os.PathLike) and is_cohort_dir(result_dir):
-        from gaitscope.batch.table import read_cohort_csv
-
-        rows = read_cohort_csv(Path(result_dir) / COHORT_FILE)
+        rows = read_cohort_csv(Path(result_dir) / COHORT_CSV)
         fig = cohort_figure(rows, conditions_of(rows))
         path = _output(out)
         with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
@@ -294,7 +285,7 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
             data = load_result(d)
             c = sec.classify_trial(data, model) if model is not None else None
             page = Figure(figsize=(8.27, 11.69))
-            page.text(0.05, 0.96, f"{data.name} — {sec.SETUPS[data.setup]}", fontsize=12)
+            page.text(0.05, 0.96, f"{data.name} — {data.label}", fontsize=12)
             rows = [[r["label"], r["unit"], r["cells"]["L_mean"][1] or "–",
                      r["cells"]["R_mean"][1] or "–", r["normal"]]
                     for r in sec.spatiotemporal_rows(data.parameters)] if data.parameters \

@@ -1,6 +1,6 @@
 """The report's content per trial: tables and facts as plain data for the template.
 
-Every number comes from the result files (:class:`~gaitscope.report.data.ReportData`);
+Every number comes from the result files (:class:`~gaitscope.results.ResultData`);
 what is missing is ``None`` and the template says "not available".
 
 Spatiotemporal normal ranges (:data:`NORMAL_RANGES`) are *approximate ranges of
@@ -23,10 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from gaitscope.data import Events
 from gaitscope.errors import InvalidInput
-from gaitscope.report.data import ReportData
+from gaitscope.gait.parameters import PARAMETERS
+from gaitscope.results import ResultData
 
-__all__ = ["NORMAL_RANGES", "NORMAL_RANGES_SOURCE", "SETUPS", "spatiotemporal_rows",
+__all__ = ["NORMAL_RANGES", "NORMAL_RANGES_SOURCE", "spatiotemporal_rows",
            "quality_facts", "point_rows", "bone_rows", "segment_rows", "classify_trial",
            "warnings_of", "fmt"]
 
@@ -48,12 +50,6 @@ NORMAL_RANGES_SOURCE = (
     "or height (Perry & Burnfield 2010; Bohannon & Williams Andrews 2011, Physiotherapy "
     "97:182; Öberg et al. 1993, J Rehabil Res Dev 30:210)")
 """How the report cites :data:`NORMAL_RANGES`."""
-
-SETUPS = {"walkway": "one camera + pressure walkway (seed 000)",
-          "rgbd": "one RGB-D camera, canonical frame (seed 001)",
-          "mocap": "calibrated camera rig (stereo / multi-camera)",
-          "analysis": "analysis of a 3D trial"}
-"""Set-up key → its description in the header."""
 
 _LABELS = {"speed_m_s": ("Walking speed", "m/s", 2), "cadence_steps_min":
            ("Cadence", "steps/min", 1), "stride_time_s": ("Stride time", "s", 3),
@@ -81,8 +77,6 @@ def spatiotemporal_rows(params: dict[str, float]) -> list[dict[str, Any]]:
 
     Rows whose values are all missing are kept (their cells say "–").
     """
-    from gaitscope.gait.parameters import PARAMETERS
-
     rows = []
     for name in PARAMETERS:
         label, unit, d = _LABELS[name]
@@ -102,7 +96,7 @@ def spatiotemporal_rows(params: dict[str, float]) -> list[dict[str, Any]]:
     return rows
 
 
-def point_rows(data: ReportData) -> list[dict[str, Any]]:
+def point_rows(data: ResultData) -> list[dict[str, Any]]:
     """Per point: coverage %, interior gaps and the longest (frames), and where the
     pipeline reports them, depth validity % and frames filled.
 
@@ -140,7 +134,7 @@ def _modes(rgbd: dict) -> str | None:
     return ", ".join(f"{k} {v}" for k, v in modes.items())
 
 
-def quality_facts(data: ReportData) -> list[tuple[str, str | None]]:
+def quality_facts(data: ResultData) -> list[tuple[str, str | None]]:
     """(fact, value) rows: recording, events, reconstruction or calibration checks."""
     rows: list[tuple[str, str | None]] = []
     m = data.motion
@@ -208,7 +202,7 @@ def quality_facts(data: ReportData) -> list[tuple[str, str | None]]:
     return rows
 
 
-def warnings_of(data: ReportData, points: list[dict[str, Any]],
+def warnings_of(data: ResultData, points: list[dict[str, Any]],
                 min_coverage_pct: float = 80.0) -> list[str]:
     """The pipelines' notes, and checks of the results: low coverage, too few cycles,
     missed or false events."""
@@ -281,7 +275,7 @@ def _scores(model: Any, X: np.ndarray, classes: list[str]) -> tuple[list[float] 
     return None, ""
 
 
-def classify_trial(data: ReportData, model_file: str | os.PathLike[str]
+def classify_trial(data: ResultData, model_file: str | os.PathLike[str]
                    ) -> dict[str, Any]:
     """Classify the trial's gait pattern with a model file from ``gaitscope classify
     train`` (:func:`gaitscope.classify.persist.load_model`).
@@ -312,7 +306,6 @@ def classify_trial(data: ReportData, model_file: str | os.PathLike[str]
         out["note"] = "the trial has no 3D joints or no events to classify"
         return out
     from gaitscope.classify.dataset import build_dataset
-    from gaitscope.data import Events
 
     try:
         t, s, k = data.events

@@ -158,6 +158,25 @@ class RGBDStream:
         RGBDFrameResult
         """
         t0 = time.perf_counter()
+        raw, c = self.lift(depth, keypoints_2d_frame, body_mask=body_mask)
+        joints = self.track(raw, c)
+        i = self.n_frames_
+        self.n_frames_ += 1
+        latency = (time.perf_counter() - t0) * 1e3
+        return RGBDFrameResult(i, i / self.rate_hz, joints, raw, c, latency, self.names_)
+
+    def lift(self, depth: np.ndarray, keypoints_2d_frame: Keypoints2D | tuple[np.ndarray,
+                                                                             np.ndarray], *,
+             body_mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The first two stages of :meth:`process`: the frame's depth decoded
+        (:attr:`depth_frame_m_`) and filtered, and the keypoints lifted.
+
+        Returns
+        -------
+        raw, confidence
+            ``(points, 3)`` camera-frame joints (NaN where not lifted) and ``(points,)``
+            their detection confidences (NaN elsewhere).
+        """
         if not hasattr(self, "n_frames_"):
             self.reset()
         xy, conf = self._keypoints(keypoints_2d_frame)
@@ -177,16 +196,18 @@ class RGBDStream:
             self._offsets = self.lifter_.offsets(self.names_)
         raw, c, _ = self.lifter_.lift_frame(xy, conf, filtered, self.camera,
                                             offsets_m=self._offsets, body_mask=body_mask)
+        return raw, c
+
+    def track(self, joints: np.ndarray, confidence: np.ndarray, *,
+              depth_m: np.ndarray | None = None) -> np.ndarray:
+        """The Kalman stage of :meth:`process` on ``(points, 3)`` joints (``depth_m``:
+        their depths from the camera when the joints are not in its frame); the joints
+        as they are without a filter."""
         if self.tracker_ is None:
-            joints = raw
-        else:
-            if self.n_frames_ == 0:
-                self.tracker_.reset(len(self.names_), self.rate_hz)
-            joints = self.tracker_.update(raw, c)
-        i = self.n_frames_
-        self.n_frames_ += 1
-        latency = (time.perf_counter() - t0) * 1e3
-        return RGBDFrameResult(i, i / self.rate_hz, joints, raw, c, latency, self.names_)
+            return joints
+        if self.n_frames_ == 0:
+            self.tracker_.reset(len(self.names_), self.rate_hz)
+        return self.tracker_.update(joints, confidence, depth_m=depth_m)
 
     def run(self, frames: Iterable[tuple]) -> Iterator[RGBDFrameResult]:
         """Process a stream of ``(color, depth, keypoints_2d_frame[, body_mask])`` tuples.

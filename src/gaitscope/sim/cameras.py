@@ -47,6 +47,7 @@ __all__ = [
     "DEFAULT_DIST", "MarkerView", "TrialView", "RodView", "DropView", "stereo_rig", "look_at",
     "project_markers", "marker_names", "render_marker_images", "render_trial", "rod_views",
     "dropped_object", "camera_offsets", "camera_times", "rig_focus", "GRAVITY_M_S2",
+    "diagonal_rig",
 ]
 
 DEFAULT_DIST = (-0.05, 0.08, 0.0, 0.0, 0.0)
@@ -300,3 +301,42 @@ def render_trial(trial: Trial, rig: CameraRig, *, rate_hz: float = 50.0,
 
 
 # -- calibration and synchronisation objects -------------------------------------------
+
+
+def diagonal_rig(*, heading_rad: float = float(np.arctan2(2.0, 3.0)),
+                 centre_m: tuple[float, float] = (1.5, 1.0), n_cameras: int = 4,
+                 distance_m: float = 5.0, height_m: float = 1.0,
+                 rng: np.random.Generator | None = None) -> CameraRig:
+    """A :func:`~gaitscope.sim.cameras.stereo_rig` turned to face a diagonal walk.
+
+    The rig is built for a walk along +x through the origin, then rotated by
+    ``heading_rad`` about the vertical and moved to ``centre_m``: the cameras stand on
+    an arc ``distance_m`` beside the walking line, at its right-hand side.
+
+    Parameters
+    ----------
+    heading_rad
+        Walking direction in the floor plane (default: the diagonal of seed 001's
+        3 m × 2 m area, :data:`gaitscope.sim.cohort.AREA_M`).
+    centre_m
+        Floor point ``(x, y)`` the rig looks at, metres (default: the area's centre).
+    n_cameras, distance_m, height_m
+        As :func:`~gaitscope.sim.cameras.stereo_rig` (arc of 90°).
+    rng
+        Individual camera variation, as :func:`~gaitscope.sim.cameras.stereo_rig`.
+
+    Returns
+    -------
+    CameraRig
+        World (lab) → camera poses; +z is up.
+    """
+    local = stereo_rig(n_cameras=n_cameras, distance_m=distance_m, height_m=height_m,
+                       centre_x_m=0.0, arc_deg=90.0, rng=rng)
+    c, s = np.cos(heading_rad), np.sin(heading_rad)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    centre = np.array([centre_m[0], centre_m[1], 0.0])
+    cams = []
+    for cam in local:
+        R = cam.R @ Rz.T
+        cams.append(cam.with_pose(R, cam.t - R @ centre))
+    return CameraRig(tuple(cams))

@@ -14,7 +14,7 @@
   by least squares over a whole pass.
 """
 
-from gaitscope.tactile.bone_fit import LENGTH_NAMES, PassBoneFit, walkway_rays
+from gaitscope.tactile.bone_fit import LENGTH_NAMES, PassBoneFit, forefoot_anchors, walkway_rays
 from gaitscope.tactile.footprints import (
     REGION_NAMES,
     Footprint,
@@ -38,6 +38,7 @@ from gaitscope.tactile.spatial import (
     image_coordinates,
     lab_to_o1,
     o1_to_lab,
+    sensing_columns,
     sensor_to_camera,
     walkway_to_camera,
 )
@@ -51,8 +52,9 @@ from gaitscope.tactile.temporal import (
 
 __all__ = ["BONES", "JOINTS_2D", "JOINTS_3D", "LENGTH_NAMES", "REGION_NAMES", "Footprint",
            "FootprintAnalysis", "PassBoneFit", "TemporalFusion", "WalkwaySkeleton",
-           "back_project", "eq2_deviation", "equal_load_moments", "equal_proportion_model",
-           "feet_distance_px", "frame_gammas", "hidden_joints", "image_coordinates",
-           "lab_to_o1", "matching_cost", "o1_to_lab", "pair_plane_depths", "plane5_depth",
-           "refine_offset", "sensor_to_camera", "stance_intervals", "walkway_rays",
-           "walkway_to_camera", "widest_feet_frames"]
+           "back_project", "eq2_deviation", "equal_load_moments",
+           "equal_proportion_model", "feet_distance_px", "forefoot_anchors",
+           "frame_gammas", "hidden_joints", "image_coordinates", "lab_to_o1",
+           "matching_cost", "o1_to_lab", "pair_plane_depths", "plane5_depth",
+           "refine_offset", "sensing_columns", "sensor_to_camera", "stance_intervals",
+           "walkway_rays", "walkway_to_camera", "widest_feet_frames"]

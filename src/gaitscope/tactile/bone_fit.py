@@ -57,8 +57,9 @@ import numpy as np
 
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
+from gaitscope.tactile.footprints import FootprintAnalysis
 
-__all__ = ["LENGTH_NAMES", "PassBoneFit", "walkway_rays"]
+__all__ = ["LENGTH_NAMES", "PassBoneFit", "walkway_rays", "forefoot_anchors"]
 
 _SRC = "tactile.bone_fit"
 LENGTH_NAMES = ("shoulder_width", "upper_arm", "forearm", "hip_width", "thigh", "shank",
@@ -412,3 +413,52 @@ def walkway_rays(camera: Camera, corners_px: np.ndarray, uv_px: np.ndarray, *,
     xy = camera.undistort_points(np.asarray(uv_px, float), normalised=True)
     rays = np.concatenate([xy, np.ones(xy.shape[:-1] + (1,))], -1) @ R
     return rays, -R.T @ tvec.ravel()
+
+
+def forefoot_anchors(footprints: FootprintAnalysis, t_s: np.ndarray, near_side: str,
+                     frame_size_m: np.ndarray, *, fraction: float = 0.2,
+                     margin: int = 3) -> np.ndarray:
+    """The walkway's anchors of :class:`PassBoneFit`: M of each step at the walkway times
+    ``t_s`` in which its forefoot carries at least ``fraction`` of its largest load — the
+    toe is planted, so the ankle–M distance is the foot's.
+
+    Parameters
+    ----------
+    footprints
+        The fitted :class:`~gaitscope.tactile.FootprintAnalysis` of the pass.
+    t_s
+        Walkway times of the camera frames ``(frames,)``.
+    near_side
+        ``"R"`` (camera on the walker's right) or ``"L"``: M is turned into the frame
+        seen from that side (``frame_size_m − M`` for ``"L"``).
+    frame_size_m
+        ``(L, W)`` of the walkway frame.
+    fraction, margin
+        Planted-forefoot load fraction; a step touching the mat's border still anchors
+        if it is as long as the whole steps (≥ 90 % of their median: only its side was
+        clipped) and its peak lies ``margin`` sensels or more inside the sensing area; a
+        step cut short along the walk does not (its peak may be a heel's).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(frames, 2, 3)`` (R, L) sub-sensel peaks (``m_refined_m``, z = 0), NaN where
+        not anchored.
+    """
+    m = np.full((len(t_s), 2, 3), np.nan)
+    size = np.asarray(frame_size_m, dtype=float)
+    rows, cols = footprints.labels_.shape[-2:]
+    whole = [s.length_m for s in footprints.steps_ if not s.on_edge]
+    for s in footprints.steps_:
+        fore = s.region_force_n[:, 2]
+        if s.on_edge:            # cut by the mat's border: usable if only the side was
+            r, c = s.m_sensel    # touched — as long as a whole step, peak well inside
+            if (not whole or s.length_m < 0.9 * float(np.median(whole))
+                    or min(r, c, rows - 1 - r, cols - 1 - c) < margin):
+                continue
+        if not fore.max() > 0:
+            continue
+        load = np.interp(t_s, footprints.times_s_, fore, left=0.0, right=0.0)
+        xy = s.m_refined_m if near_side == "R" else size - s.m_refined_m
+        m[load >= fraction * fore.max(), "RL".index(s.side)] = [*xy, 0.0]
+    return m

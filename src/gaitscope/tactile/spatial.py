@@ -22,13 +22,14 @@ Assumptions
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
-from gaitscope.data import Camera
+from gaitscope.data import Camera, Pressure
 from gaitscope.errors import InvalidInput
 
 __all__ = ["image_coordinates", "lab_to_o1", "o1_to_lab", "eq2_deviation", "frame_gammas",
-           "walkway_to_camera", "sensor_to_camera"]
+           "walkway_to_camera", "sensor_to_camera", "sensing_columns"]
 
 _SRC = "tactile.spatial"
 
@@ -211,3 +212,23 @@ def sensor_to_camera(ij: np.ndarray, corners: np.ndarray, gammas: np.ndarray, *,
     cs = _positive(pitch_m, "pitch_m")
     return walkway_to_camera(ij[..., ::-1] * cs, corners, gammas, focal_m=focal_m,
                              length_m=length_m, width_m=width_m)
+
+
+def sensing_columns(pressure: Pressure, corners_px: np.ndarray, length_m: float,
+                    width_m: float, offset_m: tuple[float, float]) -> tuple[float, float]:
+    """Image column range ``(u_min, u_max)`` of the walkway's sensing area.
+
+    The sensing area (``pressure``'s rows × columns of sensels, its corner at
+    ``offset_m`` in the frame's O2 coordinates) is mapped into the image through the
+    homography of the frame's corners ``corners_px (4, 2)`` (a = (0, W), b = (0, 0),
+    c = (L, 0), d = (L, W)).  Temporal fusion counts only the double supports seen over
+    these columns: those the walkway sees too.
+    """
+    frame = np.float32([[0, width_m], [0, 0], [length_m, 0], [length_m, width_m]])
+    H = cv2.getPerspectiveTransform(frame, np.float32(corners_px))
+    rows, cols = pressure.kpa.shape[1:]
+    pr, pc = np.broadcast_to(np.asarray(pressure.pitch_m, float), (2,))
+    o = np.asarray(offset_m, float)
+    area = np.float32([[o, o + [rows * pr, 0], o + [rows * pr, cols * pc], o + [0, cols * pc]]])
+    u = cv2.perspectiveTransform(area, H)[0][:, 0]
+    return float(u.min()), float(u.max())

@@ -1,12 +1,16 @@
-"""Calibrate a twin rig from rendered board and rod images, then capture a walk with it:
-the calibration, the synchronisation, gravity and the sagittal angles against truth."""
+"""The camera-rig lab on the twin: calibrate from rendered board and rod images, then
+capture a walk (the calibration, the synchronisation, gravity and the sagittal angles
+against truth); reconstruction alone; several people."""
 
 import numpy as np
 import pytest
 
 from gaitscope import io
-from gaitscope.pipelines.calibrate import _canonical, calibrate_folder, write_calibration
-from gaitscope.pipelines.mocap import STANDARD_GRAVITY, run_mocap
+from gaitscope.camera.rig import calibrate_folder
+from gaitscope.data.timeseries import resample_linear
+from gaitscope.errors import InvalidInput
+from gaitscope.pipelines.calibrate import write_calibration
+from gaitscope.pipelines.mocap import STANDARD_GRAVITY, reconstruct, run_mocap
 from gaitscope.sim.scenes import stereo_lab, write_scene
 
 
@@ -60,13 +64,6 @@ def test_write_calibration_round_trips(calibrated, tmp_path):
     assert files[1].name == "rig_report.json" and files[1].stat().st_size > 100
 
 
-def test_canonical_corner_order_undoes_a_180_degree_flip():
-    j, i = np.mgrid[0:6, 0:9]
-    corners = np.stack([100 + 10 * i.ravel(), 50 + 10 * j.ravel()], -1).astype(float)
-    np.testing.assert_array_equal(_canonical(corners[::-1], 9), corners)
-    np.testing.assert_array_equal(_canonical(corners, 9), corners)
-
-
 @pytest.fixture(scope="module")
 def captured(lab, calibrated):
     scene, out = lab
@@ -78,7 +75,7 @@ def test_mocap_synchronises_and_measures_gravity(lab, captured):
     scene, _ = lab
     true = scene.sensors["markers"].offsets_s
     # issue goal: sync offset error < 2 ms
-    assert np.abs(captured.stereo.offsets_s - (true - true[0])).max() < 2e-3
+    assert np.abs(captured.offsets_s - (true - true[0])).max() < 2e-3
     # the drop's free fall in the calibrated (board-scaled) frame: g within 1 %
     assert np.linalg.norm(captured.gravity_m_s2) == pytest.approx(STANDARD_GRAVITY, rel=0.01)
     assert captured.quality["reprojection_px_median"] < 0.5
@@ -101,8 +98,6 @@ def test_mocap_sagittal_angles_against_truth(lab, captured):
 
 def test_mocap_refuses_an_empty_camera(lab, calibrated):
     import dataclasses
-
-    from gaitscope.errors import InvalidInput
 
     _, out = lab
     tracks = io.read(out / "markers.npz")
@@ -143,7 +138,7 @@ def test_mocap_of_several_people_with_unsynchronised_cameras():
     # the simulated detector's noise is ~1.5 % of the person's height)
     found = set()
     for r in people:
-        m = r.stereo.trial.motion                   # on camera 0's clock = the scene's
+        m = r.trial.motion                          # on camera 0's clock = the scene's
         k = np.rint((m.times_s - r.quality["clock_shift_s"]) * RATE_HZ).astype(int)
         inside = (k >= 0) & (k < motions[0].n_frames)
         hips = (m["hip_l"] + m["hip_r"])[inside] / 2
@@ -156,10 +151,39 @@ def test_mocap_of_several_people_with_unsynchronised_cameras():
 
 
 def test_calibration_brief_absent_or_corrupt(tmp_path):
-    from gaitscope.errors import InvalidInput
-    from gaitscope.pipelines.calibrate import calibration_brief
+    from gaitscope.results import calibration_brief
 
     assert calibration_brief(tmp_path / "rig.toml") is None
     (tmp_path / "rig_report.json").write_text('{"cameras": {"cam0": {"rms": 1}}}')
     with pytest.raises(InvalidInput, match="rig_report.json"):
         calibration_brief(tmp_path / "rig.toml")
+
+
+def _errors(scene, trial):
+    view = scene.sensors["markers"]
+    m, truth = trial.motion, scene.trial.motion
+    names = [n for n in m.names if n in truth]
+    tp = resample_linear(truth.select(names).positions, truth.times_s,
+                         m.times_s + view.offsets_s[0])
+    return np.linalg.norm(m.select(names).positions - tp, axis=-1)
+
+
+@pytest.mark.parametrize("n_cameras,rmse_mm", [(2, 14.0), (4, 4.0)])
+def test_reconstruction_against_truth(n_cameras, rmse_mm):
+    # 3 m from the walkway, 0.5 m baseline (2) or a 90° arc (4), 0.3 px noise: the depth
+    # error of a pair is z²·√2σ/(f·b) ≈ 11 mm; measured 10.3 mm (2) and 2.7 mm (4)
+    scene = stereo_lab(seed=1, n_cameras=n_cameras, duration_s=3.0)
+    view, drop = scene.sensors["markers"], scene.sensors["drop"]
+    trial, offsets, _ = reconstruct(view.keypoints, scene.sensors["rig"], drop=drop.keypoints)
+    true_rel = view.offsets_s - view.offsets_s[0]
+    assert np.abs(offsets - true_rel).max() < 0.002                # sync within 2 ms
+    err = _errors(scene, trial)
+    assert np.isfinite(err).mean() > 0.15                           # the walk passes by
+    assert np.sqrt(np.nanmean(err ** 2)) * 1e3 < rmse_mm
+
+
+def test_camera_count_mismatch_is_named():
+    scene = stereo_lab(seed=0, n_cameras=2, duration_s=1.0)
+    rig = scene.sensors["rig"]
+    with pytest.raises(InvalidInput, match="2 cameras of tracks but 1 in the rig"):
+        reconstruct(scene.sensors["markers"].keypoints, rig.select([rig.names[0]]))

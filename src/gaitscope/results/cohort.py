@@ -1,4 +1,5 @@
-"""The cohort table: one row per trial, as CSV and Parquet.
+"""A batch's tables: the cohort table (one row per trial, CSV and Parquet) and the
+failure list.
 
 Columns: :data:`ID_COLUMNS` (``trial_id``, ``subject``, ``condition``, ``pipeline``,
 ``model``), then the gait numbers every analysing pipeline gives
@@ -8,7 +9,9 @@ columns (reprojection, coverage, camera lost %, walkway bone lengths …) in nam
 order, and last ``flags`` (``;``-separated quality flags, e.g. ``few_cycles_L``).
 Missing numbers are empty in the CSV and null in Parquet; units are in the names.
 
-Parquet is written with pyarrow (the ``[dist]`` extra); no pandas.
+Parquet is written with pyarrow (the ``[dist]`` extra); no pandas.  The failure
+list (:data:`~gaitscope.results.layout.FAILURES_CSV`) has one ``trial_id, source,
+error`` row per failed trial.
 """
 
 from __future__ import annotations
@@ -20,8 +23,13 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ID_COLUMNS", "GAIT_COLUMNS", "INT_COLUMNS", "cohort_columns", "cohort_table",
-           "write_cohort_table", "read_cohort_csv"]
+from gaitscope.errors import InvalidInput, MissingDependency
+from gaitscope.io.files import atomic_path, atomic_text, reading
+from gaitscope.results.layout import COHORT_CSV, COHORT_PARQUET, FAILURES_CSV
+
+__all__ = ["ID_COLUMNS", "GAIT_COLUMNS", "INT_COLUMNS", "FAILURE_COLUMNS", "cohort_columns",
+           "cohort_table", "write_cohort_table", "read_cohort_csv", "is_cohort_dir",
+           "write_failures", "read_failures"]
 
 ID_COLUMNS = ("trial_id", "subject", "condition", "pipeline", "model")
 """Text columns naming the trial."""
@@ -87,9 +95,9 @@ def _csv_text(cols: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
     return buf.getvalue()
 
 
-def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.PathLike[str], *,
-                       name: str = "cohort") -> list[Path]:
-    """Write ``out_dir/<name>.csv`` and ``<name>.parquet``, each atomically.
+def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.PathLike[str]
+                       ) -> list[Path]:
+    """Write ``out_dir/cohort.csv`` and ``cohort.parquet``, each atomically.
 
     Floats are written in full precision (``repr``), so the CSV and the Parquet file
     hold the same numbers.
@@ -100,8 +108,6 @@ def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.Path
         Summary rows (:func:`cohort_table`).
     out_dir
         Folder to write into (created).
-    name
-        File stem.
 
     Returns
     -------
@@ -113,9 +119,6 @@ def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.Path
     MissingDependency
         Without pyarrow (the ``[dist]`` extra).
     """
-    from gaitscope.errors import MissingDependency
-    from gaitscope.io.files import atomic_path
-
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -124,9 +127,8 @@ def write_cohort_table(rows: Iterable[Mapping[str, Any]], out_dir: str | os.Path
     cols, table_rows = cohort_table(rows)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    csv_path, pq_path = out / f"{name}.csv", out / f"{name}.parquet"
-    with atomic_path(csv_path) as tmp:
-        tmp.write_text(_csv_text(cols, table_rows), encoding="utf-8")
+    csv_path, pq_path = out / COHORT_CSV, out / COHORT_PARQUET
+    atomic_text(csv_path, _csv_text(cols, table_rows))
     types = {c: pa.string() if c in _TEXT else pa.int64() if c in INT_COLUMNS
              else pa.float64() for c in cols}
     table = pa.table({c: pa.array([r[c] for r in table_rows], type=types[c]) for c in cols})
@@ -154,9 +156,6 @@ def read_cohort_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     InvalidInput
         Naming the file (and the column) when it is unreadable or a number is not one.
     """
-    from gaitscope.errors import InvalidInput
-    from gaitscope.io.files import reading
-
     with reading(path, "cohort CSV"), open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     out = []
@@ -178,3 +177,50 @@ def read_cohort_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
                                        source=path, field=c) from None
         out.append(typed)
     return out
+
+
+def is_cohort_dir(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a batch's output folder (it holds ``cohort.csv``)."""
+    return (Path(path) / COHORT_CSV).is_file()
+
+
+FAILURE_COLUMNS = ("trial_id", "source", "error")
+"""The columns of the failure list."""
+
+
+def write_failures(failed: Iterable[Mapping[str, str]], out_dir: str | os.PathLike[str]
+                   ) -> Path:
+    """Write ``out_dir/failures.csv`` (a header only when nothing failed), atomically.
+
+    Parameters
+    ----------
+    failed
+        ``{"trial_id", "source", "error"}`` per failed trial (sorted by ``trial_id``).
+    out_dir
+        The batch's output folder.
+    """
+    buf = _stdio.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(FAILURE_COLUMNS)
+    for f in sorted(failed, key=lambda f: f["trial_id"]):
+        w.writerow([f[c] for c in FAILURE_COLUMNS])
+    return atomic_text(Path(out_dir) / FAILURES_CSV, buf.getvalue())
+
+
+def read_failures(path: str | os.PathLike[str]) -> list[dict[str, str]]:
+    """Rows of a failure list (none when the file is absent).
+
+    Raises
+    ------
+    InvalidInput
+        Naming the file when it is unreadable or lacks the columns.
+    """
+    path = Path(path)
+    if not path.is_file():
+        return []
+    with reading(path, "failure list"), open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    if rows and not {"trial_id", "error"} <= set(rows[0]):
+        raise InvalidInput(f"expected columns {', '.join(FAILURE_COLUMNS)}", source=path,
+                           field="columns")
+    return [{c: r.get(c) or "" for c in FAILURE_COLUMNS} for r in rows]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaitscope import io
-from tests.test_cli import run
+from tests.cli.test_app import run
 
 
 @pytest.fixture(scope="module")
@@ -50,8 +50,8 @@ def test_calibrate_then_mocap(scene_dir, tmp_path, capsys):
     assert cal["report"] == "rig_report.json"
     assert cal["extrinsic_rms_px"] == pytest.approx(report["extrinsic"]["rms_px"])
     assert set(cal["intrinsic_rms_px"]) == set(report["cameras"])
-    from gaitscope.report.data import load_result
     from gaitscope.report.sections import quality_facts
+    from gaitscope.results import load_result
 
     facts = dict(quality_facts(load_result(tmp_path / "mocap")))
     assert facts["extrinsic reprojection RMS (px)"] == f"{report['extrinsic']['rms_px']:.3f}"
@@ -88,7 +88,7 @@ def test_mocap_errors_are_one_line(scene_dir, tmp_path, capsys):
     assert code == 2 and "rate_hz" in err and "missing" in err
     code, _, err = run(["mocap", "--calibration", str(scene_dir / "markers.npz"),
                         "--tracks", str(scene_dir / "markers.npz")], capsys)
-    assert code == 2 and "not a calibration" in err
+    assert code == 2 and "not a camera calibration" in err
 
 
 def test_mocap_people_from_openpose_folders(tmp_path, capsys):

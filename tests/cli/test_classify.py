@@ -7,10 +7,9 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from gaitscope import io
-from gaitscope.classify.cli import classify_app
+from gaitscope.cli.classify import classify_app
 from gaitscope.errors import InvalidInput
-from gaitscope.sim.cohort import cohort
+from gaitscope.pipelines.twin import write_cohort
 
 runner = CliRunner()
 
@@ -18,9 +17,7 @@ runner = CliRunner()
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
     out = tmp_path_factory.mktemp("cohort")
-    for item in cohort(2, ("normal", "out_toeing"), 2, seed=7):  # as `simulate --scene cohort`
-        io.write(out / f"S{item.subject + 1:02d}_{item.pattern}_{item.repeat + 1:02d}.c3d",
-                 item.trial)
+    write_cohort(out, 2, 2, seed=7, patterns=("normal", "out_toeing"))   # as `simulate`
     return out
 
 
@@ -69,7 +66,7 @@ def test_bilstm_train_and_predict(folder, tmp_path):
 
 
 def test_the_main_command_line_has_classify_and_one_line_errors(folder, tmp_path, capsys):
-    from tests.test_cli import run
+    from tests.cli.test_app import run
 
     code, out, err = run(["classify", "train", str(folder), "--out",
                           str(tmp_path / "m.joblib")], capsys)

@@ -1,8 +1,9 @@
 """``gaitscope classify train|evaluate|predict``: a typer sub-app over :mod:`gaitscope.classify`.
 
-The main CLI registers it with ``app.add_typer(classify_app, name="classify")``; errors
-raised here are :class:`~gaitscope.errors.GaitscopeError`, which the main CLI turns into
-one line.  Inputs are a folder of C3D trials named ``S01_normal_01.c3d`` … (``gaitscope
+The main app adds it as ``gaitscope classify``; errors raised here are
+:class:`~gaitscope.errors.GaitscopeError`, which the main app turns into one line.
+scikit-learn and PyTorch (the ``[ml]`` extra) load only when a command runs.  Inputs
+are a folder of C3D trials named ``S01_normal_01.c3d`` … (``gaitscope
 simulate --scene cohort``) or a feature cache ``.npz`` (:meth:`GaitDataset.save`).
 """
 
@@ -15,21 +16,20 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.progress import Progress
 
+from gaitscope.cli.app import console
 from gaitscope.errors import InvalidInput
 
 __all__ = ["classify_app"]
 
 classify_app = typer.Typer(
     name="classify",
-    help="Abnormal-gait recognition (seed 001): SVM and BiLSTM on joint-angle features.",
+    help="Abnormal-gait recognition: SVM and BiLSTM on joint-angle features.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-console = Console()
 
 _Method = Annotated[str, typer.Option(help="svm, bilstm, svm-7 (ref. [7]) or bilstm-11 "
                                            "(ref. [11]).")]

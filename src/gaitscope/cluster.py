@@ -53,7 +53,7 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
             raise InvalidInput(f"cannot reach the Dask scheduler ({e})", source=scheduler,
                                field="scheduler") from None
     if n_workers is not None and n_workers < 1:
-        raise InvalidInput(f"expected n_workers >= 1, got {n_workers}", source="batch.cluster",
+        raise InvalidInput(f"expected n_workers >= 1, got {n_workers}", source="cluster",
                            field="n_workers")
     # a Client given cluster keywords starts its own LocalCluster and closes it with itself
     return Client(n_workers=n_workers, threads_per_worker=threads_per_worker,

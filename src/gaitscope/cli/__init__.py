@@ -1,0 +1,32 @@
+"""The ``gaitscope`` command line: a thin typer app over the set-ups and tools.
+
+- :mod:`~gaitscope.cli.app` — the app, one-line errors, how results are shown;
+- :mod:`~gaitscope.cli.setups` — one command per set-up, made from its declaration
+  (:data:`gaitscope.pipelines.SETUPS`), and ``gaitscope run`` for session files;
+- :mod:`~gaitscope.cli.tools` — ``info``, ``convert``, ``keypoints``, ``simulate``,
+  ``demo``, ``report``;
+- :mod:`~gaitscope.cli.batch` — ``gaitscope batch SETUP``, from the same declarations;
+- :mod:`~gaitscope.cli.classify` — ``gaitscope classify train|evaluate|predict``.
+
+Every error gaitscope raises on purpose becomes one line on stderr and exit code 2;
+nothing else ever prints a traceback (set ``GAITSCOPE_DEBUG=1`` to see one).
+"""
+
+from gaitscope.cli import setups, tools
+from gaitscope.cli.app import app, console, main
+from gaitscope.cli.batch import batch_app
+from gaitscope.cli.classify import classify_app
+
+app.command()(tools.info)
+app.command()(tools.convert)
+setups.register()
+app.command()(tools.keypoints)
+app.command()(tools.simulate)
+app.command()(setups.run)
+app.command()(tools.demo)
+app.command()(tools.report)
+app.add_typer(batch_app, name="batch")
+app.add_typer(classify_app, name="classify",
+              help="Abnormal-gait recognition: train, evaluate, predict.")
+
+__all__ = ["app", "console", "main"]

@@ -1,0 +1,177 @@
+"""The commands that are not a set-up: look at a file, convert it, detect 2D keypoints
+in a video, simulate a lab, run the demo, write a report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.progress import Progress
+from rich.table import Table
+from rich.text import Text
+
+from gaitscope.cli.app import console, help_text, show_files
+from gaitscope.errors import InvalidInput
+
+__all__ = ["info", "convert", "keypoints", "simulate", "demo", "report"]
+
+
+def info(
+    path: Annotated[Path, typer.Argument(help="A C3D, TRC, MOT, CSV, calibration TOML, "
+                                         "Bouguet .mat/.m, pressure export, depth PNG, "
+                                         "video, or OpenPose JSON folder.")],
+    rate_hz: Annotated[float | None, typer.Option(
+        help="Frame rate for files that do not store one (OpenPose JSON: 30 Hz if not "
+             "given) or to override a pressure export's.")] = None,
+    depth_scale: Annotated[float, typer.Option(
+        help="Raw depth units per metre of a depth PNG (1000: mm; 5000: TUM).")] = 1000.0,
+) -> None:
+    """Show what a file holds."""
+    from gaitscope import io
+    from gaitscope.summary import summarize
+
+    fmt = io.format_of(path)
+    options: dict[str, object] = {}
+    if fmt.module == "openpose":
+        options["rate_hz"] = 30.0 if rate_hz is None else rate_hz
+        if rate_hz is None:
+            console.print("[yellow]note:[/] OpenPose JSON stores no frame rate; "
+                          "assuming 30 Hz (--rate-hz)")
+    elif fmt.module == "pressure" and rate_hz is not None:
+        options["rate_hz"] = rate_hz
+    elif fmt.module == "depth":
+        options["scale"] = depth_scale
+    obj = io.read(path, **options)
+    table = Table(title=f"{path.name} — {fmt.name}", show_header=False, title_justify="left")
+    table.add_column("field", style="bold")
+    table.add_column("value", overflow="fold")
+    for key, value in summarize(obj):
+        table.add_row(key, Text(value))
+    console.print(table)
+
+
+def convert(
+    src: Annotated[Path, typer.Argument(help="Input file (.c3d, .trc, .csv).")],
+    dst: Annotated[Path, typer.Argument(help="Output file (.c3d, .trc, .csv, .mot).")],
+) -> None:
+    """Convert between C3D, TRC and CSV (and C3D angles to MOT)."""
+    from gaitscope.pipelines.convert import convert_file
+
+    dropped = convert_file(src, dst)
+    console.print(Text(f"wrote {dst}"))
+    for what in dropped:
+        console.print(Text.assemble(("note: ", "yellow"),
+                                    f"{dst.suffix} cannot hold {what}; not written"))
+
+
+def keypoints(
+    video: Annotated[Path, typer.Argument(help="A video file or a folder of images.")],
+    out: Annotated[Path, typer.Option(help="OpenPose JSON folder to write.")]
+    = Path("keypoints"),
+    rate_hz: Annotated[float | None, typer.Option(
+        help="Frame rate (default: the video's; 30 for an image folder).")] = None,
+) -> None:
+    """2D pose keypoints of a video with MediaPipe Pose (offline; the [pose] extra)."""
+    from gaitscope import io
+    from gaitscope.detect.pose import MediaPipePose, detect_frames
+    from gaitscope.io.video import iter_frames, video_info
+
+    rate = rate_hz if rate_hz is not None else \
+        (30.0 if video.is_dir() else video_info(video).rate_hz)
+    backend = MediaPipePose()
+    with console.status("detecting…"):
+        kp = detect_frames(backend, iter_frames(video), rate_hz=rate,
+                           camera_name=video.stem if video.is_file() else video.name)
+        backend.close()
+        io.write(out, kp)
+    seen = np.isfinite(kp.xy[0, :, :, 0]).any(axis=1).mean()
+    console.print(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out}")
+
+
+keypoints.__doc__ = help_text(keypoints.__doc__ or "")
+
+
+def simulate(
+    scene: Annotated[str, typer.Option(
+        help="A lab: stereo (two webcams), markerless (four cameras, 2D keypoints), rgbd "
+             "(RGB-D camera on a robot), walkway (camera + pressure walkway), analysis (a "
+             "marker trial and its static), or cohort (16 subjects × 6 patterns × 8).")]
+    = "stereo",
+    out: Annotated[Path, typer.Option(help="Folder for the scene's files.")] = Path("sim_out"),
+    seed: Annotated[int, typer.Option(help="Random seed: the same seed, the same output.")] = 0,
+    pattern: Annotated[str, typer.Option(help="Gait pattern: normal, in_toeing, out_toeing, "
+                                              "drop_foot, supination, pronation.")] = "normal",
+    subjects: Annotated[int, typer.Option(help="Cohort: number of subjects.")] = 16,
+    repeats: Annotated[int, typer.Option(help="Cohort: repeats per pattern.")] = 8,
+) -> None:
+    """Render the digital twin's subjects into a lab's sensors, with ground truth."""
+    from gaitscope.pipelines.twin import PATTERNS, write_cohort
+    from gaitscope.pipelines.twin import simulate as render
+
+    if scene == "cohort":
+        total = subjects * len(PATTERNS) * repeats
+        with Progress(console=console) as progress:
+            task = progress.add_task("simulating the cohort", total=total)
+            write_cohort(out, subjects, repeats, seed=seed,
+                         on_trial=lambda: progress.advance(task))
+        console.print(f"wrote {total} trials (C3D: markers, true angles, events) to {out}")
+        return
+    with console.status(f"rendering the {scene} scene…"):
+        result, files = render(scene, out, seed=seed, pattern=pattern)
+    console.print(Text(f"{result.name} scene: {result.trial}"))
+    for f in files:
+        console.print(Text(f"  {f}"))
+
+
+def demo(
+    out: Annotated[Path, typer.Option(help="Folder for the demo's outputs.")] = Path("demo_out"),
+    lab: Annotated[list[str] | None, typer.Option(
+        help="Run only this lab (analysis, stereo, markerless, rgbd, walkway); repeat for "
+             "several.")] = None,
+) -> None:
+    """Run every lab on the digital twin, the way your own data goes, and check it
+    against the twin's truth; writes one session report."""
+    from gaitscope.pipelines.demo import run_demo
+    from gaitscope.report import write_report
+
+    with console.status("running the labs on the digital twin…") as status:
+        result = run_demo(out, labs=lab or None,
+                          on_lab=lambda name: status.update(f"demo: the {name} lab…"))
+    for name, rows in result.rows.items():
+        table = Table(title=f"{name} — {result.titles[name]}", title_justify="left")
+        for col in ("quantity", "measured", "truth", "error"):
+            table.add_column(col, justify="left" if col == "quantity" else "right")
+        for row in rows:
+            table.add_row(*(Text(c) for c in row))
+        console.print(table)
+    with console.status("writing the report…"):
+        report = write_report(out, out / "report.html", title="Gait report — gaitscope demo")
+    show_files([*result.files, report])
+    console.print(Text(f"report: {report}"))
+
+
+def report(
+    result_dir: Annotated[Path, typer.Argument(
+        help="A result folder of analyze, mocap, rgbd, walkway or demo (or a session "
+             "folder holding several, or a batch's output).")],
+    out: Annotated[Path, typer.Option(help="The HTML file to write.")] = Path("report.html"),
+    model: Annotated[Path | None, typer.Option(
+        help="A model of 'gaitscope classify train': adds the gait class and its "
+             "scores.")] = None,
+    title: Annotated[str | None, typer.Option(help="Page title.")] = None,
+    pdf: Annotated[Path | None, typer.Option(help="Also write the figures and tables "
+                                                   "to this PDF.")] = None,
+) -> None:
+    """A self-contained clinical gait report (HTML, opens offline) of a result folder."""
+    from gaitscope.report import write_pdf, write_report
+
+    if out.is_dir():
+        raise InvalidInput("is a folder; give the report's file name", source=out,
+                           field="out")
+    with console.status("building the report…"):
+        files = [write_report(result_dir, out, model=model, title=title)]
+        if pdf is not None:
+            files.append(write_pdf(result_dir, pdf, model=model))
+    show_files(files)

@@ -1,0 +1,206 @@
+"""Writing a result folder: built aside, published whole, with its manifest.
+
+:class:`ResultFolder` is how every set-up writes its results::
+
+    with ResultFolder("out/walk", "analysis", inputs=..., options=...) as folder:
+        write_events(folder.path, events)          # files go into a staging folder
+        ...                                        # beside out/walk, hidden
+    # on success: the manifest is written and the staging folder renamed onto out/walk;
+    # on any error: the staging folder is removed, and an older out/walk is untouched
+
+A target that exists must be a gaitscope result (replaced whole: no file of the older
+trial is left beside the new one) or an empty folder; anything else is refused before
+the work starts (:func:`check_target`), so gaitscope never deletes a user's files.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from gaitscope.errors import InvalidInput
+from gaitscope.io.files import honour_umask
+from gaitscope.results.layout import FORMAT, KINDS, MANIFEST, SCHEMA_VERSION, SESSION, kind_of
+
+__all__ = ["ResultFolder", "check_target", "publish_dir", "STAGING", "REPLACED"]
+
+STAGING = ".tmp-"
+"""Marks a folder being built: ``.<name>.tmp-XXXX`` beside the target."""
+REPLACED = ".old-"
+"""Marks an older result moved aside while the new one is renamed in."""
+
+
+def check_target(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path, if a result folder may be published there.
+
+    It may: not exist (its parent is created), be an empty folder, or be a gaitscope
+    result or session folder (it will be replaced whole).
+
+    Raises
+    ------
+    InvalidInput
+        ``path`` is a file, or a folder holding anything else (naming it).
+    """
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise InvalidInput("exists and is not a folder; give a folder for the results",
+                           source=target, field="out")
+    if target.is_dir() and any(target.iterdir()) and kind_of(target) is None:
+        raise InvalidInput("holds files that are not gaitscope results; give a new or "
+                           "empty folder (gaitscope replaces only its own results)",
+                           source=target, field="out")
+    return target
+
+
+def _manifest(kind: str, folder: Path, inputs: Mapping[str, Any] | None,
+              options: Mapping[str, Any] | None) -> dict[str, Any]:
+    from gaitscope import __version__
+
+    files = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
+                   if p.is_file() and p.name != MANIFEST)
+    return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "kind": kind,
+            "gaitscope_version": __version__,
+            "written": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "inputs": {k: _plain(v) for k, v in (inputs or {}).items()},
+            "options": {k: _plain(v) for k, v in (options or {}).items()},
+            "files": files}
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as JSON data (paths as text, tuples as lists)."""
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    return str(value)
+
+
+def publish_dir(staging: str | os.PathLike[str], final: str | os.PathLike[str], *,
+                keep: Callable[[Path], bool] | None = None) -> None:
+    """Rename the folder ``staging`` onto ``final``; an existing ``final`` is moved aside
+    first (``.<name>.old-XXXX``), then removed.
+
+    If the rename fails, the older result is put back, unless ``keep(final)`` says that
+    what is there now must stay (another attempt of the same job published it).
+    """
+    staging, final = Path(staging), Path(final)
+    old = None
+    if final.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}{REPLACED}", dir=final.parent))
+        try:
+            os.replace(final, old / "previous")
+        except FileNotFoundError:                 # another attempt moved it just now
+            pass
+    try:
+        os.replace(staging, final)
+    except OSError:
+        if keep is None or not keep(final):
+            if old is not None and (old / "previous").exists() and not final.exists():
+                os.replace(old / "previous", final)
+            raise
+    finally:
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+class ResultFolder:
+    """A result folder under construction (module notes).
+
+    Parameters
+    ----------
+    path
+        Where the folder is published.
+    kind
+        Its kind (:data:`~gaitscope.results.layout.KINDS`, or ``"session"`` for a
+        folder of result folders).
+    inputs, options
+        What it was made from, for the manifest (paths become text).
+    keep
+        Called with the target if publishing fails: true when what is there now must
+        stay (another attempt of the same job published it); see :func:`publish_dir`.
+
+    Attributes
+    ----------
+    path
+        The staging folder to write into (inside the ``with`` block).
+    final
+        Where it will be published.
+    files
+        After the block: every file published, as final paths.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], kind: str, *,
+                 inputs: Mapping[str, Any] | None = None,
+                 options: Mapping[str, Any] | None = None,
+                 keep: Callable[[Path], bool] | None = None) -> None:
+        if kind not in (*KINDS, SESSION):
+            raise InvalidInput(f"unknown result kind {kind!r}", source="results",
+                               field="kind")
+        self.final = Path(path)
+        self.kind = kind
+        self.inputs = dict(inputs or {})
+        self.options = dict(options or {})
+        self.keep = keep
+        self.files: list[Path] = []
+        self._subfolders: list[tuple[Path, str, dict, dict]] = []
+
+    def __enter__(self) -> ResultFolder:
+        final = check_target(self.final)
+        try:
+            final.parent.mkdir(parents=True, exist_ok=True)
+            self.path = Path(tempfile.mkdtemp(prefix=f".{final.name}{STAGING}",
+                                              dir=final.parent))
+        except OSError as exc:
+            raise InvalidInput(f"cannot create the result folder ({exc.strerror or exc})",
+                               source=final, field="out") from None
+        honour_umask(self.path, directory=True)
+        return self
+
+    def subfolder(self, name: str, kind: str, *, inputs: Mapping[str, Any] | None = None,
+                  options: Mapping[str, Any] | None = None) -> Path:
+        """A result folder ``name`` inside this one (a session's trial), created now;
+        its manifest is written when this folder is published."""
+        if kind not in KINDS or not name or Path(name).name != name:
+            raise InvalidInput(f"cannot make a {kind!r} sub-folder named {name!r}",
+                               source="results", field="subfolder")
+        sub = self.path / name
+        sub.mkdir()
+        self._subfolders.append((sub, kind, dict(inputs or {}), dict(options or {})))
+        return sub
+
+    def _write_manifest(self, folder: Path, kind: str, inputs: dict, options: dict) -> None:
+        text = json.dumps(_manifest(kind, folder, inputs, options), indent=1)
+        (folder / MANIFEST).write_text(text, encoding="utf-8")
+        honour_umask(folder / MANIFEST)
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if exc_type is not None:
+            shutil.rmtree(self.path, ignore_errors=True)
+            return
+        try:
+            for sub, kind, inputs, options in self._subfolders:
+                if sub.is_dir():
+                    self._write_manifest(sub, kind, inputs, options)
+            self._write_manifest(self.path, self.kind, self.inputs, self.options)
+            for p in self.path.rglob("*"):
+                honour_umask(p, directory=p.is_dir())
+            check_target(self.final)              # nothing foreign appeared meanwhile
+            publish_dir(self.path, self.final, keep=self.keep)
+        except OSError as exc:
+            raise InvalidInput(f"cannot publish the results ({exc.strerror or exc})",
+                               source=self.final, field="out") from None
+        finally:
+            shutil.rmtree(self.path, ignore_errors=True)
+        self.files = sorted(p for p in self.final.rglob("*") if p.is_file())

@@ -1,0 +1,173 @@
+"""Reading a result folder back: what a set-up wrote, checked, as one object.
+
+Files that are there must be readable: a corrupt one raises
+:class:`~gaitscope.errors.InvalidInput` naming the file and the field.  Files that are
+missing leave their part ``None`` (the report says "not available").
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitscope import io
+from gaitscope.data import Motion, Subject, Trial
+from gaitscope.errors import InvalidInput
+from gaitscope.results import files as rf
+from gaitscope.results.layout import (
+    BONES_JSON,
+    EVENTS_CSV,
+    KINDS,
+    PARAMETERS_JSON,
+    QUALITY_JSON,
+    RECONSTRUCTION_JSON,
+    RGBD_JSON,
+    TWIN_CHECK_JSON,
+    cycles_csv,
+    kind_of,
+    read_manifest,
+)
+
+__all__ = ["ResultData", "load_result"]
+
+
+@dataclass
+class ResultData:
+    """One trial's results, as read from its folder.
+
+    Attributes
+    ----------
+    path
+        The result folder.
+    name
+        Its name (the trial's name in the report).
+    kind
+        ``"walkway"``, ``"rgbd"``, ``"mocap"`` or ``"analysis"``
+        (:data:`~gaitscope.results.layout.KINDS`).
+    manifest
+        ``result.json`` (None for folders written before it existed).
+    analysis
+        ``parameters.json`` (model, parameters, gps_deg, gvs_deg, n_cycles …) or None.
+    cycles
+        Side → ``(cycles (n, points, angles) degrees, angle names)``.
+    events
+        ``(time_s (n,), side (n,), kind (n,))`` from ``events.csv``, or None.
+    motion, subject
+        The trial's points (metres) and the subject stored with them, or None.
+    marker_file
+        The C3D the motion came from.
+    reconstruction, rgbd, quality, bones, twin_check
+        ``reconstruction.json``, ``rgbd.json``, ``quality.json``, ``bones.json``,
+        ``twin_check.json`` (plain data) or None.
+    files
+        The files found, relative to ``path``.
+    """
+
+    path: Path
+    name: str
+    kind: str
+    manifest: dict[str, Any] | None = None
+    analysis: dict[str, Any] | None = None
+    cycles: dict[str, tuple[np.ndarray, tuple[str, ...]]] = field(default_factory=dict)
+    events: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    motion: Motion | None = None
+    subject: Subject | None = None
+    marker_file: Path | None = None
+    reconstruction: dict[str, Any] | None = None
+    rgbd: dict[str, Any] | None = None
+    quality: dict[str, Any] | None = None
+    bones: dict[str, Any] | None = None
+    twin_check: dict[str, Any] | None = None
+    files: list[str] = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        """The set-up as the report's header names it."""
+        return KINDS[self.kind].label
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """``parameters.json``'s spatiotemporal parameters (empty when not available)."""
+        return dict((self.analysis or {}).get("parameters") or {})
+
+    def toe_off_pct(self, side: str) -> np.ndarray:
+        """Toe off of ``side`` in % of each of its cycles ``(cycles,)`` (from the events).
+
+        A cycle runs from a heel strike of ``side`` to the next; its toe off is the first
+        toe off of that side between them.  Empty when there are no events.
+        """
+        if self.events is None:
+            return np.zeros(0)
+        t, s, k = self.events
+        hs = np.sort(t[(s == side) & (k == "heel_strike")])
+        to = np.sort(t[(s == side) & (k == "toe_off")])
+        if len(hs) < 2 or not len(to):
+            return np.zeros(0)
+        start, end = hs[:-1], hs[1:]
+        i = np.searchsorted(to, start, side="right")
+        ok = i < len(to)
+        t_off = np.where(ok, to[np.minimum(i, len(to) - 1)], np.nan)
+        ok &= t_off < end
+        return (100.0 * (t_off - start) / (end - start))[ok]
+
+
+_READERS = {PARAMETERS_JSON: ("analysis", rf.read_parameters),
+            RECONSTRUCTION_JSON: ("reconstruction", rf.read_reconstruction),
+            RGBD_JSON: ("rgbd", rf.read_rgbd), QUALITY_JSON: ("quality", rf.read_quality),
+            BONES_JSON: ("bones", rf.read_bones),
+            TWIN_CHECK_JSON: ("twin_check", rf.read_twin_check)}
+"""File → (attribute of :class:`ResultData`, reader)."""
+
+_POINT_FILES = tuple(dict.fromkeys(k.points for k in KINDS.values() if k.points))
+"""3D trajectory files, in order of preference (the set-up's own before the analysis's)."""
+
+
+def load_result(path: str | os.PathLike[str], *, name: str | None = None,
+                read_motion: bool = True) -> ResultData:
+    """Read one trial's result folder.
+
+    Parameters
+    ----------
+    path
+        The folder (see :mod:`gaitscope.results.layout` for its files).
+    name
+        The trial's name in the report (default: the folder's name).
+    read_motion
+        Read the 3D trajectories (coverage, stick figures); off for a quick look.
+
+    Raises
+    ------
+    InvalidInput
+        Naming the file (and field) that is corrupt, or the folder when it holds no
+        results.
+    """
+    root = Path(path)
+    kind = kind_of(root)
+    if kind not in KINDS:
+        markers = ", ".join(k.marker for k in KINDS.values())
+        raise InvalidInput(f"not a gaitscope result folder (no manifest, none of {markers})",
+                           source=root, field="files")
+    found = {p.name for p in root.iterdir() if p.is_file()}
+    data = ResultData(root, name or root.resolve().name, kind, manifest=read_manifest(root),
+                      files=sorted(found))
+    for fname, (attr, reader) in _READERS.items():
+        if fname in found:
+            setattr(data, attr, reader(root / fname))
+    for side in "LR":
+        if cycles_csv(side) in found:
+            data.cycles[side] = rf.read_cycles(root / cycles_csv(side))
+    if EVENTS_CSV in found:
+        data.events = rf.read_events(root / EVENTS_CSV)
+    if read_motion:
+        for fname in _POINT_FILES:
+            if fname in found:
+                trial = io.read(root / fname)
+                if isinstance(trial, Trial):
+                    data.motion, data.subject = trial.motion, trial.subject
+                    data.marker_file = root / fname
+                break
+    return data
