@@ -40,18 +40,20 @@ def _pipeline_s(result) -> float:
 
 def plain(jobs, out: Path) -> float:
     """Seconds to generate, analyse and write every trial without the batch runner."""
-    from gaitscope.batch.tasks import _twin_trial
     from gaitscope.pipelines.analyze import analyze_trial, write_analysis
+    from gaitscope.pipelines.twin import cohort_walk
 
     t0 = time.perf_counter()
     for job in jobs:
-        write_analysis(analyze_trial(*_twin_trial(dict(job.twin))), out / job.trial_id)
+        data = cohort_walk(dict(job.twin))
+        write_analysis(analyze_trial(data["trial"], data["static"]), out / job.trial_id)
     return time.perf_counter() - t0
 
 
 def main() -> None:
     """Measure and print the table (module notes); every figure is measured in this run."""
-    from gaitscope.batch import client, run_batch, twin_jobs
+    from gaitscope.batch import run_batch, twin_jobs
+    from gaitscope.cluster import client
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=60, help="trials (twin subjects)")

@@ -47,8 +47,8 @@ from gaitscope.classify import (
     evaluate,
     make_method,
     method_input,
-    twin_datasets,
 )
+from gaitscope.pipelines.twin import twin_datasets
 
 PAPER = {  # seed 001, Table III (six classes) and Table IV (four classes), percent
     "six": {"SVM-GT": (89.86, 60.82, 54.36), "SVM-EST": (88.19, 60.21, 54.27),

@@ -27,7 +27,8 @@ import time
 import numpy as np
 
 from gaitscope.kinematics.features import segment_angles
-from gaitscope.pipelines.rgbd import build_map, run_rgbd
+from gaitscope.pipelines.rgbd import run_rgbd
+from gaitscope.rgbd import MapBuilder
 from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.scenes import rgbd_robot
 
@@ -64,7 +65,7 @@ def main() -> int:
         kf_map = None
         if moving:
             c, d, R, t = sc.sensors["survey"]
-            kf_map = build_map(c, d, cam, poses=(R, t)).map_
+            kf_map = MapBuilder().build(c, d, cam, R=R, t=t).map_
         truth = sc.trial.motion
         if abs(truth.rate_hz - kp.rate_hz) > 1e-9:
             truth = truth.resample(kp.rate_hz)
@@ -74,13 +75,13 @@ def main() -> int:
         exact, _ = detect_keypoints(seq.joints, cam, model="body25",
                                     rng=np.random.default_rng(5), noise_frac=0.0,
                                     dropout_fraction=0.0, swap_fraction=0.0)
-        runs = {"detector, with mask": (kp, dict(mask_margin=0.1)),
-                "detector, without mask": (kp, dict(mask_margin=None)),
-                "detector, without mask, bone repair": (kp, dict(mask_margin=None,
+        runs = {"detector, with mask": (kp, dict(mask=True)),
+                "detector, without mask": (kp, dict(mask=False)),
+                "detector, without mask, bone repair": (kp, dict(mask=False,
                                                                   repair_bones=True)),
-                "exact 2D joints, without mask": (exact, dict(mask_margin=None)),
+                "exact 2D joints, without mask": (exact, dict(mask=False)),
                 "exact 2D joints, without mask, bone repair": (exact, dict(
-                    mask_margin=None, repair_bones=True))} if moving else \
+                    mask=False, repair_bones=True))} if moving else \
             {"detector": (kp, {}), "detector, bone repair": (kp, dict(repair_bones=True)),
              "exact 2D joints": (exact, {}),
              "exact 2D joints, bone repair": (exact, dict(repair_bones=True))}
@@ -93,10 +94,10 @@ def main() -> int:
             if not moving:
                 # a still camera's world is its own frame levelled on the floor it sees:
                 # take the truth (known in the camera frame) into that world
-                R0, t0c = r.camera_R[0], r.camera_t[0]
+                R0, t0c = r.camera.R[0], r.camera.t[0]
                 tru = seq.joints.select(names).slice_frames(0, kp.n_frames).transform(
                     R0.T, -R0.T @ t0c)
-            cam_err = np.linalg.norm(r.camera_centers_m - seq.path.centers_m[:kp.n_frames],
+            cam_err = np.linalg.norm(r.camera.centers_m - seq.path.centers_m[:kp.n_frames],
                                      axis=1) * 1e3
             e_kf = np.linalg.norm(est.positions - tru.positions, axis=-1) * 1e3
             e_raw = np.linalg.norm(raw.positions - tru.positions, axis=-1) * 1e3

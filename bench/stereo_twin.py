@@ -26,9 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitscope import io
-from gaitscope.pipelines.calibrate import calibrate_folder
-from gaitscope.pipelines.mocap import run_mocap
-from gaitscope.pipelines.stereo import reconstruct
+from gaitscope.camera.rig import calibrate_folder
+from gaitscope.pipelines.mocap import reconstruct, run_mocap
 from gaitscope.sim.cameras import smooth_at
 from gaitscope.sim.scenes import stereo_lab, write_scene
 
@@ -58,7 +57,7 @@ def part1(seeds: range) -> None:
         intr = max(cal.intrinsics[c.name].rms_px_ for c in cal.rig)
         r = run_mocap(tracks, cal.rig, drop=drop, subject=scene.trial.subject)
         true_off = scene.sensors["markers"].offsets_s
-        sync = np.abs(r.stereo.offsets_s - (true_off - true_off[0])).max()
+        sync = np.abs(r.offsets_s - (true_off - true_off[0])).max()
         est, truth = r.analysis.trial.angles, scene.trial.angles
         t = est.times_s - r.quality["clock_shift_s"] + true_off[0]
         ang = {}
@@ -98,15 +97,16 @@ def part2(seeds: range) -> None:
         for seed in seeds:
             sc = stereo_lab(seed=seed, n_cameras=n, duration_s=4.0, rig_options=opts)
             view, drop = sc.sensors["markers"], sc.sensors["drop"]
-            r = reconstruct(view.keypoints, sc.sensors["rig"], drop=drop.keypoints)
-            m = r.trial.motion
+            trial, offsets, tri = reconstruct(view.keypoints, sc.sensors["rig"],
+                                              drop=drop.keypoints)
+            m = trial.motion
             tp = smooth_at(sc.trial.motion.select(m.names), m.times_s + view.offsets_s[0])
             e = np.linalg.norm(m.positions - tp, axis=-1) * 1e3
             errs.append(e[np.isfinite(e)])
             seen.append(np.isfinite(e).mean() * 100)
-            sync.append(np.abs(r.offsets_s - (view.offsets_s - view.offsets_s[0])).max() * 1e3)
-            for k, sel in (("2", r.n_cameras == 2), ("3", r.n_cameras == 3),
-                           ("≥4", r.n_cameras >= 4)):
+            sync.append(np.abs(offsets - (view.offsets_s - view.offsets_s[0])).max() * 1e3)
+            for k, sel in (("2", tri.n_cameras == 2), ("3", tri.n_cameras == 3),
+                           ("≥4", tri.n_cameras >= 4)):
                 by.setdefault(k, []).append(e[sel & np.isfinite(e)])
         e = np.concatenate(errs)
         parts = ", ".join(f"{k} cameras {np.sqrt(np.mean(np.concatenate(v) ** 2)):.2f}"

@@ -263,7 +263,7 @@ def _pipeline_case(seed: int, distance_m: float, side: str, fps: float, noise: f
     if smooth:
         kp = dataclasses.replace(kp, xy=butterworth(kp.xy[0], fps, cutoff_hz=4.0)[None])
     args = (scene.sensors["pressure"], kp, cam, ww.frame_corner_pixels(cam, walkway))
-    cut = {"distance_cutoff_hz": 3.0, "stance_cutoff_hz": 4.0} if smooth else {}
+    cut = {"smooth": smooth}
     paper = run_walkway(*args, side=side, refine_clock=False, fit_pass=False, **cut)
     t0 = time.perf_counter()
     res = run_walkway(*args, side=side, **cut)

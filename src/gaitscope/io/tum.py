@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-
 from scipy.spatial.transform import Rotation
 
 from gaitscope.data import Camera

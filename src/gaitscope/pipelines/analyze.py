@@ -250,6 +250,7 @@ def _parameters_doc(result: Analysis) -> dict[str, Any]:
 
 def write_analysis(result: Analysis, folder: str | os.PathLike[str]) -> list[Path]:
     """Write the analysis's files into ``folder`` (module notes); returns them."""
+    Path(folder).mkdir(parents=True, exist_ok=True)
     out = Path(folder)
     trial = result.trial
     files = []

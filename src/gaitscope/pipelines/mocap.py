@@ -321,6 +321,7 @@ def write_mocap(result: MocapResult, folder: str | os.PathLike[str], *,
 
     ``calibration``: the rig's calibration TOML, whose report's checks go into
     ``reconstruction.json`` as ``calibration`` (when the result does not hold them)."""
+    Path(folder).mkdir(parents=True, exist_ok=True)
     out = Path(folder)
     files = []
     for name, obj in ((TRIAL_C3D, result.trial), (TRIAL_TRC, result.trial.motion)):

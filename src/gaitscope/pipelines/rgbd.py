@@ -182,6 +182,7 @@ def write_rgbd(result: RGBDResult, folder: str | os.PathLike[str]) -> list[Path]
     """Write the world-frame joints (C3D, TRC), the camera path (``rgbd.json``), the
     quality facts (``quality.json``, :func:`rgbd_quality`) and the analysis into
     ``folder``; returns the files."""
+    Path(folder).mkdir(parents=True, exist_ok=True)
     out = Path(folder)
     files = []
     for name, obj in ((JOINTS_C3D, result.trial), (JOINTS_TRC, result.trial.motion)):

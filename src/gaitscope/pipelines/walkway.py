@@ -258,6 +258,8 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
 
 def write_walkway(result: WalkwayResult, folder: str | os.PathLike[str]) -> list[Path]:
     """Write ``bones.json`` (lengths in mm, T1, eq. 2 check, steps) into ``folder``."""
+    Path(folder).mkdir(parents=True, exist_ok=True)
+
     def mm(d: dict[str, float] | None) -> dict[str, float | None] | None:
         return None if d is None else {k: None if not np.isfinite(v) else round(1e3 * v, 2)
                                        for k, v in d.items()}

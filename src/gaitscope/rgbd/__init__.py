@@ -21,8 +21,9 @@ from gaitscope.rgbd.metrics import align_rigid, ate_rmse, relative_pose_error
 from gaitscope.rgbd.stream import RGBDFrameResult, RGBDStream, results_to_motion
 from gaitscope.rgbd.tracking import JointTracker
 
-__all__ = ["SURFACE_OFFSET_M", "CameraPose", "CaptureFrame", "RGBDCapture", "floor_frame", "DepthFilter", "DepthLifter", "JointTracker",
-           "KeyframeMap", "Localizer", "MapBuilder", "RGBDFrameResult", "RGBDStream",
-           "Trajectory", "align_rigid", "ate_rmse", "back_project", "bilateral_depth",
-           "fill_holes", "filter_depth", "fit_floor_plane", "human_mask", "load_map",
+__all__ = ["SURFACE_OFFSET_M", "CameraPose", "CaptureFrame", "DepthFilter", "DepthLifter",
+           "JointTracker", "KeyframeMap", "Localizer", "MapBuilder", "RGBDCapture",
+           "RGBDFrameResult", "RGBDStream", "Trajectory", "align_rigid", "ate_rmse",
+           "back_project", "bilateral_depth", "fill_holes", "filter_depth",
+           "fit_floor_plane", "floor_frame", "human_mask", "load_map",
            "relative_pose_error", "results_to_motion", "sample_depth", "save_map"]
