@@ -6,10 +6,19 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy.signal import butter, sosfiltfilt
 
 from gaitscope import Angles, Motion
 from gaitscope.errors import InvalidInput
-from gaitscope.filters import KalmanSmoother, butterworth, corrected_cutoff_hz, fill_gaps
+from gaitscope.filters import (
+    KalmanSmoother,
+    butterworth,
+    corrected_cutoff_hz,
+    fill_gaps,
+    lowpass,
+    mask_groups,
+    true_runs,
+)
 from gaitscope.sim import walk
 
 RATE = 100.0
@@ -82,6 +91,83 @@ def test_butterworth_keeps_containers_and_checks_parameters():
         assert err.value.field == field
     with pytest.raises(InvalidInput, match="rate_hz"):
         butterworth(pos)
+
+
+# -- lowpass ------------------------------------------------------------------------------
+def _lowpass_gain(f_hz, *, cutoff_hz, order):
+    t = np.arange(2000) / RATE
+    y = lowpass(np.sin(2 * np.pi * f_hz * t), RATE, cutoff_hz, order=order)
+    mid = slice(500, 1500)  # away from the edge transients
+    basis = np.stack([np.sin(2 * np.pi * f_hz * t), np.cos(2 * np.pi * f_hz * t)], axis=1)
+    (a, b), *_ = np.linalg.lstsq(basis[mid], y[mid], rcond=None)
+    return np.hypot(a, b), np.arctan2(b, a)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+@pytest.mark.parametrize("f_hz", [2.0, 6.0, 10.0, 20.0])
+def test_lowpass_gain_is_the_squared_butterworth_response(f_hz, order):
+    gain, phase = _lowpass_gain(f_hz, cutoff_hz=6.0, order=order)
+    # digital Butterworth |H|² = 1 / (1 + (tan(πf/fs) / tan(πfc/fs))^(2n)), once per pass
+    ratio = np.tan(np.pi * f_hz / RATE) / np.tan(np.pi * 6.0 / RATE)
+    assert gain == pytest.approx(1 / (1 + ratio ** (2 * order)), rel=1e-9)  # measured 1e-14
+    assert abs(phase) < 1e-9                                             # zero lag
+
+
+def test_lowpass_is_minus_6_db_at_its_cutoff_and_is_butterworths_core():
+    gain, _ = _lowpass_gain(6.0, cutoff_hz=6.0, order=2)
+    assert gain == pytest.approx(0.5, rel=1e-12)
+    x = np.random.default_rng(4).normal(size=(300, 3))
+    design = corrected_cutoff_hz(6.0, RATE, 2)
+    np.testing.assert_array_equal(butterworth(x, rate_hz=RATE, cutoff_hz=6.0, order=4),
+                                  lowpass(x, RATE, design, order=2))
+
+
+def test_lowpass_filters_finite_runs_on_any_axis_and_takes_a_padding():
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(3, 250))
+    x[1, 100:110] = np.nan           # row 1: runs 0:100 and 110:250
+    x[2, :] = np.nan
+    x[2, 20:29] = 1.0                # 9 samples: not longer than the padding, kept
+    y = lowpass(x, RATE, 8.0, axis=1)
+    sos = butter(2, 8.0, fs=RATE, output="sos")
+    np.testing.assert_allclose(y[0], sosfiltfilt(sos, x[0]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(y[1, :100], sosfiltfilt(sos, x[1, :100]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(y[1, 110:], sosfiltfilt(sos, x[1, 110:]), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(np.isnan(y), np.isnan(x))
+    np.testing.assert_array_equal(y[2, 20:29], x[2, 20:29])
+    padded = lowpass(x[0], RATE, 8.0, padlen=200)
+    np.testing.assert_allclose(padded, sosfiltfilt(sos, x[0], padlen=200), rtol=0, atol=1e-12)
+    assert np.abs(padded - y[0]).max() > 1e-6     # the padding changes the ends
+    for kwargs, field in [({"cutoff_hz": 50.0}, "cutoff_hz"), ({"order": 0}, "order"),
+                          ({"order": 1.5}, "order"), ({"padlen": -1}, "padlen"),
+                          ({"rate_hz": 0.0}, "rate_hz")]:
+        args = {"rate_hz": RATE, "cutoff_hz": 8.0} | kwargs
+        with pytest.raises(InvalidInput) as err:
+            lowpass(x[0], args.pop("rate_hz"), args.pop("cutoff_hz"), **args)
+        assert err.value.field == field
+
+
+# -- runs and column groups ------------------------------------------------------------------
+def test_true_runs_of_a_hand_made_mask():
+    mask = np.array([1, 1, 0, 0, 1, 0, 1, 1, 1], dtype=bool)
+    starts, ends = true_runs(mask)
+    assert starts.tolist() == [0, 4, 6] and ends.tolist() == [2, 5, 9]
+    starts, ends = true_runs(~mask)
+    assert starts.tolist() == [2, 5] and ends.tolist() == [4, 6]
+    assert [a.tolist() for a in true_runs(np.ones(4, bool))] == [[0], [4]]
+    assert [a.tolist() for a in true_runs(np.zeros(4, bool))] == [[], []]
+    assert [a.tolist() for a in true_runs(np.zeros(0, bool))] == [[], []]
+    with pytest.raises(InvalidInput) as err:
+        true_runs(np.ones((2, 2), bool))
+    assert err.value.field == "mask"
+
+
+def test_mask_groups_groups_columns_by_pattern():
+    finite = np.array([[1, 0, 1, 1], [1, 0, 1, 0], [0, 0, 0, 1]], dtype=bool)
+    groups = [(cols.tolist(), mask.tolist()) for cols, mask in mask_groups(finite)]
+    assert groups == [([1], [False, False, False]), ([3], [True, False, True]),
+                      ([0, 2], [True, True, False])]
+    assert list(mask_groups(np.zeros((0, 3), bool))) == []
 
 
 # -- gap filling --------------------------------------------------------------------------

@@ -1,4 +1,10 @@
-"""Zero-lag low-pass Butterworth filter with Winter's dual-pass cutoff correction."""
+"""Zero-lag low-pass Butterworth filters.
+
+- :func:`lowpass`: the plain forward-backward filter of an array, designed at the
+  cutoff itself (-6 dB there), NaN-aware by finite runs;
+- :func:`butterworth`: the biomechanics convention on top of it (zero-lag order,
+  Winter's dual-pass cutoff correction, containers kept).
+"""
 
 from __future__ import annotations
 
@@ -9,11 +15,12 @@ from scipy.signal import butter, sosfiltfilt
 
 from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
-from gaitscope.filters._common import Data, mask_groups, runs, unwrap
+from gaitscope.filters._common import Data, mask_groups, true_runs, unwrap
 
-__all__ = ["butterworth", "corrected_cutoff_hz"]
+__all__ = ["butterworth", "corrected_cutoff_hz", "lowpass"]
 
 _OWNER = "filters.butterworth"
+_LOWPASS = "filters.lowpass"
 
 
 def corrected_cutoff_hz(cutoff_hz: float, rate_hz: float, order: int) -> float:
@@ -90,38 +97,88 @@ def butterworth(data: Data, /, rate_hz: float | None = None, *, cutoff_hz: float
     if cutoff >= rate / 2:
         raise InvalidInput(f"must be below the Nyquist frequency {rate / 2:g} Hz, "
                            f"got {cutoff:g}", source=_OWNER, field="cutoff_hz")
-    try:
-        order = operator.index(order)
-    except TypeError:
-        raise InvalidInput(f"expected an even integer ≥ 2, got {order!r}", source=_OWNER,
-                           field="order") from None
+    order = _whole(order, _OWNER, "order", "an even integer ≥ 2")
     if order < 2 or order % 2:
         raise InvalidInput(f"expected an even integer ≥ 2 (the zero-lag order), got {order}",
                            source=_OWNER, field="order")
-    return rebuild(_zero_lag(values, rate, cutoff, order // 2))
+    design_hz = corrected_cutoff_hz(cutoff, rate, order // 2)
+    return rebuild(lowpass(values, rate, design_hz, order=order // 2))
 
 
-def _zero_lag(values: np.ndarray, rate_hz: float, cutoff_hz: float, design_order: int, *,
-              correct: bool = True) -> np.ndarray:
-    """Forward-backward Butterworth low-pass of each finite run of ``(time, columns)`` values.
+def lowpass(values: np.ndarray, rate_hz: float, cutoff_hz: float, *, order: int = 2,
+            axis: int = 0, padlen: int | None = None) -> np.ndarray:
+    """Zero-lag low-pass: a Butterworth design run forward and backward (``sosfiltfilt``).
 
-    The core of :func:`butterworth`, without its checks (``0 < cutoff_hz < rate_hz / 2``
-    and ``design_order ≥ 1`` are the caller's).  ``correct=False`` designs at
-    ``cutoff_hz`` itself, without Winter's correction, so the dual pass is at -6 dB
-    there.  Runs no longer than ``sosfiltfilt``'s default padding are left as they are.
+    The digital Butterworth low-pass of order ``n = order`` designed at ``cutoff_hz``
+    has ``|H(f)|² = 1 / (1 + (tan(πf/fs) / tan(πf_c/fs))^(2n))``; run forward and
+    backward the phase cancels and the amplitude gain is ``|H(f)|²``, so a sine at
+    ``cutoff_hz`` leaves with amplitude ``1/2`` (-6 dB).  No cutoff correction is
+    applied: :func:`butterworth` adds Winter's to put -3 dB at the cutoff.
+
+    Missing samples are never spread: each contiguous run of finite samples of each
+    column is filtered on its own (columns with the same pattern together), with odd
+    extension of ``padlen`` samples at its ends; runs no longer than ``padlen`` are
+    returned unfiltered, and non-finite samples stay where they are.
+
+    Parameters
+    ----------
+    values
+        Samples with time on ``axis``, any shape ``(..., time, ...)``.
+    rate_hz
+        Sampling rate ``fs``.
+    cutoff_hz
+        Design cutoff ``f_c`` of the single pass, ``0 < cutoff_hz < rate_hz / 2``.
+    order
+        Order ``n ≥ 1`` of the single-pass design (the zero-lag filter rolls off at
+        ``40·n`` dB/decade).
+    axis
+        Time axis of ``values``.
+    padlen
+        Odd-extension samples at each end of a run; ``None``: ``3·(2s + 1)`` for the
+        ``s = ⌈n/2⌉`` second-order sections of the design (9 for ``n ≤ 2``).
 
     Returns
     -------
     numpy.ndarray
-        A new ``(time, columns)`` array.
+        Float array of the shape of ``values``, filtered (a new array).
+
+    Examples
+    --------
+    >>> t = np.arange(1000) / 100.0
+    >>> y = lowpass(np.sin(2 * np.pi * 5.0 * t), 100.0, 5.0)
+    >>> round(float(np.abs(y[300:700]).max()), 3)
+    0.5
     """
-    design_hz = corrected_cutoff_hz(cutoff_hz, rate_hz, design_order) if correct else cutoff_hz
-    sos = butter(design_order, design_hz, fs=rate_hz, output="sos")
-    padlen = 3 * (2 * len(sos) + 1)  # sosfiltfilt's default padding
-    out = values.copy()
-    for cols, mask in mask_groups(np.isfinite(values)):
-        starts, stops = runs(mask)
-        for a, b in zip(starts, stops, strict=True):
+    rate = positive_finite(rate_hz, _LOWPASS, "rate_hz")
+    cutoff = positive_finite(cutoff_hz, _LOWPASS, "cutoff_hz")
+    if cutoff >= rate / 2:
+        raise InvalidInput(f"must be below the Nyquist frequency {rate / 2:g} Hz, "
+                           f"got {cutoff:g}", source=_LOWPASS, field="cutoff_hz")
+    order = _whole(order, _LOWPASS, "order", "an integer ≥ 1")
+    if order < 1:
+        raise InvalidInput(f"expected an integer ≥ 1, got {order}", source=_LOWPASS,
+                           field="order")
+    columns, _, _, rebuild = unwrap(values, rate, axis, _LOWPASS)
+    sos = butter(order, cutoff, fs=rate, output="sos")
+    if padlen is None:
+        padlen = 3 * (2 * len(sos) + 1)  # sosfiltfilt's default for full sections
+    else:
+        padlen = _whole(padlen, _LOWPASS, "padlen", "an integer ≥ 0")
+        if padlen < 0:
+            raise InvalidInput(f"expected an integer ≥ 0, got {padlen}", source=_LOWPASS,
+                               field="padlen")
+    out = columns.copy()
+    for cols, mask in mask_groups(np.isfinite(columns)):
+        for a, b in zip(*true_runs(mask), strict=True):
             if b - a > padlen:
-                out[a:b, cols] = sosfiltfilt(sos, values[a:b, cols], axis=0, padlen=padlen)
-    return out
+                out[a:b, cols] = sosfiltfilt(sos, columns[a:b, cols], axis=0, padlen=padlen)
+    return rebuild(out)
+
+
+def _whole(value: object, owner: str, field: str, expected: str) -> int:
+    """``value`` as an ``int`` (``operator.index``), else :class:`InvalidInput`."""
+    try:
+        return operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise InvalidInput(f"expected {expected}, got {value!r}", source=owner,
+                           field=field) from None

@@ -1,4 +1,8 @@
-"""Helpers shared by the filters: container unwrapping, finite runs, column grouping."""
+"""Helpers shared by the filters: container unwrapping, runs of True, column grouping.
+
+:func:`true_runs` and :func:`mask_groups` are public (re-exported by
+:mod:`gaitscope.filters`).
+"""
 
 from __future__ import annotations
 
@@ -78,12 +82,33 @@ def _columns(values: np.ndarray) -> np.ndarray:
 
 
 def mask_groups(finite: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Group the columns of a ``(time, columns)`` finiteness mask by identical pattern.
+    """Group the columns of a ``(time, columns)`` boolean mask by identical pattern.
 
-    Yields ``(columns, mask)``: the column indices sharing one pattern and that
-    pattern, shape ``(time,)``, so each pattern's runs are found once (the three
-    axes of a point, or points always seen together, share one).
+    Each distinct column pattern is yielded once, so its runs are found once (the
+    three axes of a point, or points always seen together, share one).
+
+    Parameters
+    ----------
+    finite
+        Boolean mask ``(time, columns)``, typically ``np.isfinite(values)``.
+
+    Yields
+    ------
+    columns : numpy.ndarray
+        Indices ``(k,)`` of the columns sharing one pattern, increasing.
+    mask : numpy.ndarray
+        That pattern, ``(time,)`` bool.  Nothing is yielded for an empty mask.
+
+    Examples
+    --------
+    >>> m = np.array([[True, False, True], [False, False, False]])
+    >>> [(c.tolist(), p.tolist()) for c, p in mask_groups(m)]
+    [([1], [False, False]), ([0, 2], [True, False])]
     """
+    finite = np.asarray(finite, dtype=bool)
+    if finite.ndim != 2:
+        raise InvalidInput(f"expected a (time, columns) mask, got shape {finite.shape}",
+                           source="filters.mask_groups", field="finite")
     if finite.size == 0:
         return
     patterns, inverse = np.unique(finite.T, axis=0, return_inverse=True)
@@ -92,8 +117,31 @@ def mask_groups(finite: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         yield np.flatnonzero(inverse == g), mask
 
 
-def runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Start and stop indices of the runs of ``True`` in a 1-D boolean mask."""
-    padded = np.concatenate([[False], mask, [False]]).astype(np.int8)
-    edges = np.diff(padded)
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+def true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end indices of the runs of ``True`` in a 1-D mask.
+
+    Run ``k`` is ``mask[starts[k]:ends[k]]``: ``starts`` is inclusive, ``ends``
+    exclusive, so ``ends - starts`` are the run lengths.
+
+    Parameters
+    ----------
+    mask
+        Shape ``(n,)``, read as bool.
+
+    Returns
+    -------
+    starts, ends : numpy.ndarray
+        Integer arrays ``(runs,)``, increasing; empty when ``mask`` has no ``True``.
+
+    Examples
+    --------
+    >>> true_runs(np.array([True, True, False, True]))
+    (array([0, 3]), array([2, 4]))
+    """
+    m = np.asarray(mask, dtype=bool)
+    if m.ndim != 1:
+        raise InvalidInput(f"expected a 1-D mask, got shape {m.shape}",
+                           source="filters.true_runs", field="mask")
+    padded = np.concatenate([[False], m, [False]])
+    edges = np.flatnonzero(padded[1:] != padded[:-1])
+    return edges[::2], edges[1::2]

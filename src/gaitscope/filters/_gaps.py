@@ -10,7 +10,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
 
 from gaitscope.errors import InvalidInput
-from gaitscope.filters._common import Data, mask_groups, runs, unwrap
+from gaitscope.filters._common import Data, mask_groups, true_runs, unwrap
 
 __all__ = ["GapFill", "fill_gaps"]
 
@@ -92,7 +92,7 @@ def fill_gaps(data: Data, /, *, max_gap_s: float = 0.1, rate_hz: float | None = 
     filled = np.zeros(values.shape, dtype=bool)
     t = np.arange(values.shape[0], dtype=float)
     for cols, mask in mask_groups(np.isfinite(values)):
-        starts, stops = runs(~mask)
+        starts, stops = true_runs(~mask)
         interior = (starts > 0) & (stops < mask.size)
         short = interior & (stops - starts <= max_frames)
         if not short.any():
@@ -101,7 +101,7 @@ def fill_gaps(data: Data, /, *, max_gap_s: float = 0.1, rate_hz: float | None = 
         for a, b in zip(starts[short], stops[short], strict=True):
             gap_mask[a:b] = True
         # stretches of data joined by fillable gaps: finite or short-gap samples
-        for a, b in zip(*runs(mask | gap_mask), strict=True):
+        for a, b in zip(*true_runs(mask | gap_mask), strict=True):
             inside = gap_mask[a:b]
             if not inside.any():
                 continue

@@ -9,7 +9,7 @@ from gaitscope.data.events import Events
 from gaitscope.data.motion import Motion
 from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.filters._butterworth import _zero_lag
+from gaitscope.filters import lowpass
 from gaitscope.skeleton import canonical_names
 
 SIDES_LR = ("L", "R")
@@ -40,7 +40,8 @@ def _lowpass(x: np.ndarray, rate_hz: float, cutoff_hz: float | None) -> np.ndarr
     """Zero-lag Butterworth low-pass along axis 0 (NaN gaps bridged first), shape kept.
 
     2nd order run forwards and backwards (4th order overall), designed at ``cutoff_hz``
-    itself: unlike :func:`~gaitscope.filters.butterworth` there is no Winter correction,
+    itself (:func:`~gaitscope.filters.lowpass`): unlike
+    :func:`~gaitscope.filters.butterworth` there is no Winter correction,
     so the dual pass is at -6 dB there (the detectors' defaults and tested tolerances
     assume this).  ``cutoff_hz=None``, a cut-off at or above Nyquist, or fewer than 16
     frames leave ``x`` unfiltered; so does a point seen in fewer than two frames.
@@ -48,8 +49,7 @@ def _lowpass(x: np.ndarray, rate_hz: float, cutoff_hz: float | None) -> np.ndarr
     x = _fill(x)
     if cutoff_hz is None or cutoff_hz >= 0.5 * rate_hz or x.shape[0] < 16:
         return x
-    out = _zero_lag(x.reshape(x.shape[0], -1), rate_hz, cutoff_hz, 2, correct=False)
-    return out.reshape(x.shape)
+    return lowpass(x, rate_hz, cutoff_hz, order=2)
 
 
 def foot_points(data: Trial | Motion) -> dict[str, np.ndarray]:

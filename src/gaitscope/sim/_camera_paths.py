@@ -20,11 +20,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from gaitscope.data import Camera, Motion, PoseSequence
 from gaitscope.data.validate import finite, frozen_array, positive_finite, set_frozen
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import lowpass
 from gaitscope.sim._room import Room
 
 __all__ = ["CameraPath", "look_at", "static_camera", "robot_camera", "as_path"]
@@ -190,12 +190,13 @@ def _followed_point(motion: Motion, target: str) -> np.ndarray:
 
 
 def _lowpass(x: np.ndarray, cutoff_hz: float, rate_hz: float) -> np.ndarray:
-    """Zero-phase 2nd-order Butterworth low-pass along axis 0 (odd extension at the ends)."""
+    """Zero-phase 2nd-order Butterworth low-pass of a gap-free ``(frames, 3)`` path along
+    axis 0, with odd extension over three cut-off periods at the ends (or the whole path,
+    when shorter)."""
     if len(x) < 4 or cutoff_hz >= rate_hz / 2:
         return x
-    sos = butter(2, cutoff_hz, fs=rate_hz, output="sos")
-    pad = min(len(x) - 1, int(3 * rate_hz / cutoff_hz))
-    return sosfiltfilt(sos, x, axis=0, padtype="odd", padlen=pad)
+    return lowpass(x, rate_hz, cutoff_hz, order=2,
+                   padlen=min(len(x) - 1, int(3 * rate_hz / cutoff_hz)))
 
 
 def _shake(rng: np.random.Generator, n: int, rate_hz: float, sd: np.ndarray,

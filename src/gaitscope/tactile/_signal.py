@@ -1,15 +1,16 @@
 """Helpers shared by the temporal fusion and the stance detection: one camera's pixel
-tracks, and 1-D signal conditioning."""
+tracks, and bridging short gaps of a 1-D signal (the low-pass is
+:func:`gaitscope.filters.lowpass`)."""
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import true_runs
 
-__all__ = ["bridge_gaps", "camera_xy", "lowpass"]
+__all__ = ["bridge_gaps", "camera_xy"]
 
 
 def camera_xy(keypoints: Keypoints2D, camera: int, source: str) -> np.ndarray:
@@ -32,20 +33,8 @@ def bridge_gaps(d: np.ndarray, max_gap: int) -> np.ndarray:
         return d
     idx = np.arange(len(d))
     filled = np.interp(idx, idx[~bad], d[~bad])
-    edges = np.diff(np.r_[0, bad.astype(int), 0])
-    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+    for a, b in zip(*true_runs(bad), strict=True):
         if b - a <= max_gap and a > 0 and b < len(d):
             d[a:b] = filled[a:b]
     return d
 
-
-def lowpass(d: np.ndarray, wn: float) -> np.ndarray:
-    """Zero-phase low-pass of each finite run of ``d`` long enough to filter."""
-    b, a = butter(2, wn)
-    out = d.copy()
-    ok = np.isfinite(d)
-    edges = np.diff(np.r_[0, ok.astype(int), 0])
-    for s, e in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
-        if e - s > 9:
-            out[s:e] = filtfilt(b, a, d[s:e])
-    return out

@@ -42,7 +42,8 @@ import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.tactile._signal import bridge_gaps, camera_xy, lowpass
+from gaitscope.filters import lowpass, true_runs
+from gaitscope.tactile._signal import bridge_gaps, camera_xy
 
 __all__ = ["refine_offset", "stance_intervals"]
 
@@ -95,15 +96,14 @@ def stance_intervals(keypoints: Keypoints2D, *, camera: int = 0, toe: str = "toe
             p = np.stack([bridge_gaps(xy[:, keypoints.index(name), a], 5) for a in (0, 1)],
                          -1)
             if cutoff_hz is not None:
-                p = np.stack([lowpass(p[:, a], cutoff_hz / (rate / 2)) for a in (0, 1)], -1)
+                p = lowpass(p, rate, cutoff_hz)
             speed.append(np.linalg.norm(np.gradient(p, axis=0), axis=1) * rate)
         if not np.isfinite(speed[1]).any():
             continue
         v = np.fmin(*speed)
         threshold = speed_fraction * np.nanpercentile(speed[1], 98)
         still = v < threshold
-        edges = np.diff(np.r_[0, still.astype(int), 0])
-        for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+        for a, b in zip(*true_runs(still), strict=True):
             if a == 0 or b == len(v) or (b - a) / rate < min_duration_s:
                 continue
             if not np.isfinite(v[[a - 1, a, b - 1, b]]).all():

@@ -67,7 +67,8 @@ from scipy.signal import find_peaks
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.tactile._signal import bridge_gaps, camera_xy, lowpass
+from gaitscope.filters import lowpass
+from gaitscope.tactile._signal import bridge_gaps, camera_xy
 from gaitscope.tactile.stance import refine_offset
 
 __all__ = ["TemporalFusion", "feet_distance_px", "widest_feet_frames", "matching_cost"]
@@ -149,7 +150,7 @@ def widest_feet_frames(distance_px: np.ndarray, *, rate_hz: float | None = None,
         if rate_hz is None or not 0 < cutoff_hz < rate_hz / 2:
             raise InvalidInput(f"need 0 < cutoff_hz < rate_hz / 2, got {cutoff_hz!r}, "
                                f"{rate_hz!r}", source=_SOURCE, field="cutoff_hz")
-        d = lowpass(d, cutoff_hz / (rate_hz / 2))
+        d = lowpass(d, rate_hz, cutoff_hz)
     diff = np.diff(d)                         # D_k at index k − 1, time k − ½
     a, b = diff[:-1], diff[1:]
     k = np.flatnonzero((a > 0) & (b <= 0))    # D_{k+1} > 0 ≥ D_{k+2}: peak at frame k + 1
