@@ -25,6 +25,7 @@ from gaitscope.data import Keypoints2D
 from gaitscope.data.timeseries import resample_linear
 from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import mask_groups, true_runs
 
 __all__ = ["DropSync", "refine_offsets", "resample_to_common"]
 
@@ -388,8 +389,6 @@ def _resample_cubic(values: np.ndarray, times_s: np.ndarray, new_times_s: np.nda
     linearly, single samples kept only at their own time; anything else is NaN.
     Columns sharing a NaN pattern are solved together.
     """
-    from gaitscope.filters._common import mask_groups, runs
-
     v = np.asarray(values, dtype=float)
     t = np.asarray(times_s, dtype=float)
     tn = np.asarray(new_times_s, dtype=float)
@@ -397,7 +396,7 @@ def _resample_cubic(values: np.ndarray, times_s: np.ndarray, new_times_s: np.nda
     out = np.full((tn.shape[0], flat.shape[1]), np.nan)
     eps = 1e-9 * (t[-1] - t[0]) if t.shape[0] > 1 else 0.0
     for cols, mask in mask_groups(np.isfinite(flat)):
-        for a, b in zip(*runs(mask), strict=True):
+        for a, b in zip(*true_runs(mask), strict=True):
             inside = (tn >= t[a] - eps) & (tn <= t[b - 1] + eps)
             if not inside.any():
                 continue

@@ -27,6 +27,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from gaitscope.data.angles import Angles
 from gaitscope.data.events import Events
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import true_runs
 
 __all__ = ["gait_cycles", "stack_cycles", "split_cycles", "angle_histograms", "AngleHistogram"]
 
@@ -144,9 +145,7 @@ def split_cycles(x: np.ndarray) -> list[np.ndarray]:
         raise InvalidInput(f"expected (n_frames, n_features), got shape {x.shape}",
                            source=_SOURCE, field="X")
     filled = ~np.isnan(x).all(axis=1)
-    edges = np.diff(np.concatenate([[0], filled.astype(np.int8), [0]]))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    return [x[a:b] for a, b in zip(starts, stops, strict=True)]
+    return [x[a:b] for a, b in zip(*true_runs(filled), strict=True)]
 
 
 def angle_histograms(X: np.ndarray, *, n_bins: int = 37,

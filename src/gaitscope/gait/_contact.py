@@ -11,6 +11,7 @@ from scipy import ndimage
 from gaitscope.data.pressure import Pressure
 from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import true_runs
 from gaitscope.gait._signals import (
     SIDES_LR,
     _events,
@@ -109,14 +110,8 @@ class ContactEvents:
 
     def _from_force(self, f: np.ndarray, side: str, rate: float, t0: float) -> list[_Contact]:
         on = np.nan_to_num(f, nan=0.0) > self.threshold_n
-        edges = np.diff(on.astype(int))
-        starts, ends = list(np.flatnonzero(edges == 1) + 1), list(np.flatnonzero(edges == -1) + 1)
-        if on[0]:
-            starts.insert(0, 0)
-        if on[-1]:
-            ends.append(len(on))
         out = []
-        for a, b in zip(starts, ends, strict=True):
+        for a, b in zip(*true_runs(on), strict=True):
             if (b - a) / rate < self.min_contact_s:
                 continue
             # sub-sample crossing by linear interpolation of the force

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitscope.filters import true_runs
 from gaitscope.sim.anthropometry import Body
 from gaitscope.sim.patterns import FOOT_OFF
 
@@ -284,8 +285,7 @@ def _ramps(mask: np.ndarray, values: np.ndarray, width: int) -> np.ndarray:
     out = np.where(mask, values, 0.0)
     if width < 1 or not mask.any():
         return out
-    edges = np.flatnonzero(np.diff(np.r_[False, mask, False]))
-    starts, stops = edges[::2], edges[1::2]          # [start, stop) of each run
+    starts, stops = true_runs(mask)                  # [start, stop) of each run
     fade = np.cos(np.pi / 2 * np.arange(1, width + 1) / (width + 1)) ** 2
     n = len(mask)
     for a, b in zip(starts, stops, strict=True):
@@ -333,8 +333,7 @@ def _close_double_support(body: Body, curves: dict[str, np.ndarray],
         return
     width = max(1, int(round(_RAMP_S * rate_hz)))
     names = [f"{j}_{s}" for j in _CLOSURE_JOINTS for s in "lr"]
-    edges = np.flatnonzero(np.diff(np.r_[False, ds, False]))
-    runs = list(zip(edges[::2], edges[1::2], strict=True))
+    runs = list(zip(*true_runs(ds), strict=True))
     leading = {s: phase[s] < 0.5 for s in "lr"}
     for _ in range(iterations):
         state = _contact_state(_relative_points(body, curves, phase, heading_rad,

@@ -53,6 +53,7 @@ from scipy import ndimage
 
 from gaitscope.data import Pressure
 from gaitscope.errors import InvalidInput
+from gaitscope.filters import true_runs
 
 __all__ = ["Footprint", "FootprintAnalysis", "REGION_NAMES", "equal_load_moments"]
 
@@ -364,9 +365,8 @@ class FootprintAnalysis:
 def _runs(on: np.ndarray, gap: int, shortest: int) -> list[tuple[int, int]]:
     """``(first, last)`` frame of each run of True in ``on``; runs less than ``gap``
     frames apart are merged, then runs under ``shortest`` frames dropped."""
-    d = np.diff(np.r_[0, on.astype(int), 0])
-    runs = [[a, b] for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1,
-                                   strict=True)]
+    starts, ends = true_runs(on)
+    runs = [[a, b] for a, b in zip(starts, ends - 1, strict=True)]
     merged: list[list[int]] = []
     for a, b in runs:
         if merged and a - merged[-1][1] - 1 < gap:
