@@ -24,12 +24,12 @@ def trial():
 
 
 def _plane_points(rng, normal, offset, n, noise_m=0.0):
-    """Points spread over 2 m × 3 m of the plane ``normal · x = offset``."""
+    """Points spread over 2 m × 3 m of the plane ``normal · x + offset = 0``."""
     u = np.cross(normal, [1.0, 0.0, 0.0])
     u /= np.linalg.norm(u)
     v = np.cross(normal, u)
     uv = rng.uniform([-1.0, -1.5], [1.0, 1.5], size=(n, 2))
-    p = offset * normal + uv[:, :1] * u + uv[:, 1:] * v
+    p = -offset * normal + uv[:, :1] * u + uv[:, 1:] * v
     return p + rng.normal(0.0, noise_m, size=p.shape)
 
 
@@ -45,42 +45,81 @@ def _angle_deg(a, b):
 
 def test_fit_floor_noiseless_tilted_plane_with_outliers():
     rng = np.random.default_rng(1)
-    normal, offset = _tilted_normal(), -0.35
+    normal, offset = _tilted_normal(), 0.35           # the origin 0.35 m above the floor
     p = _plane_points(rng, normal, offset, 300)
     outliers = p[:60] + rng.uniform(0.05, 0.8, size=(60, 1)) * normal  # 20 % above the floor
-    n, d = fit_floor(np.vstack([p, outliers]))
-    assert _angle_deg(n, normal) < 1e-6
-    assert abs(d - offset) < 1e-6
+    plane = fit_floor(np.vstack([p, outliers]))
+    assert _angle_deg(plane.normal, normal) < 1e-6
+    assert abs(plane.offset_m - offset) < 1e-9
+    assert plane.n_inliers == 300
+    # n · x + d is the height above the floor: exact for the outliers
+    np.testing.assert_allclose(outliers @ plane.normal + plane.offset_m,
+                               (outliers - p[:60]) @ normal, atol=1e-9)
 
 
-def test_fit_floor_2mm_noise():
+def test_fit_floor_2mm_noise_with_outliers_and_either_up_convention():
     rng = np.random.default_rng(2)
-    normal, offset = _tilted_normal(), 0.8
-    n, d = fit_floor(_plane_points(rng, normal, offset, 2000, noise_m=0.002))
-    assert _angle_deg(n, normal) < 0.1
-    assert abs(d - offset) < 0.001
+    normal, offset = _tilted_normal(), -0.8
+    p = _plane_points(rng, normal, offset, 2000, noise_m=0.002)
+    junk = rng.uniform(-1.5, 1.5, size=(500, 3)) + 0.5 * normal   # 20 % clutter above
+    plane = fit_floor(np.vstack([p, junk]))
+    assert _angle_deg(plane.normal, normal) < 0.1       # measured 0.01°
+    assert abs(plane.offset_m - offset) < 0.001         # measured 0.1 mm
+    flipped = fit_floor(np.vstack([p, junk]), up=-normal, max_tilt_deg=None)
+    np.testing.assert_allclose(flipped.normal, -plane.normal, atol=1e-12)
+    assert flipped.offset_m == pytest.approx(-plane.offset_m, abs=1e-12)
 
 
-def test_fit_floor_orients_normal_and_ignores_nan():
+def test_fit_floor_is_the_lowest_large_plane():
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-2, 2, (3000, 2))
+    floor = np.column_stack([xy[:1500], 0.004 * rng.standard_normal(1500)])
+    ceiling = np.column_stack([xy[1500:], 2.6 + 0.004 * rng.standard_normal(1500)])
+    table = np.column_stack([rng.uniform(0, 1, (400, 2)), np.full(400, 0.75)])
+    wall = np.column_stack([np.full(800, 2.0), rng.uniform(-2, 2, 800),
+                            rng.uniform(0, 2.6, 800)])
+    plane = fit_floor(np.vstack([ceiling, table, floor, wall]))
+    assert _angle_deg(plane.normal, np.array([0.0, 0.0, 1.0])) < 0.5   # truth (0, 0, 1)
+    assert abs(plane.offset_m) < 0.003                                 # truth z = 0
+    assert 1400 <= plane.n_inliers <= 1520
+    # seen from an upright camera 1.2 m above the floor (y down): offset = the height
+    R = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # world → camera
+    cam = (np.vstack([ceiling, table, floor, wall]) - [0.0, 0.0, 1.2]) @ R.T
+    seen = fit_floor(cam, up=(0.0, -1.0, 0.0))
+    assert _angle_deg(seen.normal, np.array([0.0, -1.0, 0.0])) < 0.5
+    assert seen.offset_m == pytest.approx(1.2, abs=0.003)
+
+
+def test_fit_floor_finds_no_floor_as_nan_and_ignores_nan_rows():
     rng = np.random.default_rng(3)
-    p = _plane_points(rng, np.array([0.0, 0.0, 1.0]), 0.0, 50)
+    p = _plane_points(rng, np.array([0.0, 0.0, 1.0]), 0.0, 60)
     p[5] = np.nan
-    n, _ = fit_floor(p, up=(0.0, 0.0, -1.0))
-    assert n[2] == pytest.approx(-1.0, abs=1e-12)
+    plane = fit_floor(p, up=(0.0, 0.0, -1.0))
+    assert plane.normal[2] == pytest.approx(-1.0, abs=1e-12) and plane.n_inliers == 59
+    wall = np.column_stack([np.full(800, 2.0), rng.uniform(-2, 2, (800, 2))])
+    for points in (wall, p[:40], np.full((100, 3), np.nan),
+                   np.outer(np.arange(60.0), [1.0, 2.0, 3.0])):     # tilted, few, none, a line
+        none = fit_floor(points)
+        assert np.isnan(none.normal).all() and np.isnan(none.offset_m) and none.n_inliers == 0
 
 
-@pytest.mark.parametrize("points", [np.zeros((5, 2)), np.full((4, 3), np.nan),
-                                    np.outer(np.arange(5.0), [1.0, 2.0, 3.0])])
-def test_fit_floor_rejects_bad_points(points):
+@pytest.mark.parametrize(("kwargs", "field"), [
+    ({"points": np.zeros((5, 2))}, "points"), ({"threshold_m": 0.0}, "threshold_m"),
+    ({"min_inliers": 2}, "min_inliers"), ({"large_fraction": 0.0}, "large_fraction"),
+    ({"up": (0.0, 0.0, 0.0)}, "up"), ({"n_iterations": 0}, "n_iterations")])
+def test_fit_floor_rejects_bad_arguments(kwargs, field):
+    args = {"points": np.zeros((60, 3))} | kwargs
     with pytest.raises(InvalidInput) as err:
-        fit_floor(points)
-    assert err.value.field == "points"
+        fit_floor(args.pop("points"), **args)
+    assert err.value.field == field
 
 
 def test_floor_from_feet_on_twin(trial):
-    n, d = floor_from_feet(trial.motion)
-    assert _angle_deg(n, np.array([0.0, 0.0, 1.0])) < 0.01  # measured 1e-4°
-    assert abs(d) < 1e-4                                    # measured < 1e-6 m
+    plane = floor_from_feet(trial.motion)
+    assert _angle_deg(plane.normal, np.array([0.0, 0.0, 1.0])) < 0.01  # measured 1e-4°
+    assert abs(plane.offset_m) < 1e-4                                   # measured < 1e-6 m
+    lifted = trial.motion.transform(np.eye(3), np.array([0.0, 0.0, 0.25]))
+    assert floor_from_feet(lifted).offset_m == pytest.approx(-0.25, abs=1e-4)
 
 
 def test_body_frame_orthonormal_and_along_hips(trial):

@@ -13,7 +13,6 @@ from gaitscope.rgbd.localize import ate_rmse, backproject
 from gaitscope.rgbd.mapping import (
     KeyframeMap,
     MapBuilder,
-    fit_floor_plane,
     load_map,
     save_map,
 )
@@ -50,21 +49,6 @@ def test_backproject_plane_edges_and_holes():
     np.testing.assert_allclose(p[0], [(100 - 159.5) * 2 / 262.5, (120 - 119.5) * 2 / 262.5, 2.0],
                                atol=1e-12)
     assert np.isnan(p[1:]).all()                  # edge, hole neighbour, out of range
-
-
-def test_floor_is_lowest_large_plane():
-    rng = np.random.default_rng(0)
-    xy = rng.uniform(-2, 2, (3000, 2))
-    floor = np.column_stack([xy[:1500], 0.004 * rng.standard_normal(1500)])
-    ceiling = np.column_stack([xy[1500:], 2.6 + 0.004 * rng.standard_normal(1500)])
-    table = np.column_stack([rng.uniform(0, 1, (400, 2)), np.full(400, 0.75)])
-    wall = np.column_stack([np.full(800, 2.0), rng.uniform(-2, 2, 800), rng.uniform(0, 2.6, 800)])
-    plane = fit_floor_plane(np.vstack([ceiling, table, floor, wall]), up=(0, 0, 1))
-    assert np.rad2deg(np.arccos(plane.normal[2])) < 0.5        # truth: (0, 0, 1) within 0.5°
-    assert abs(plane.offset_m) < 0.003                         # truth: z = 0 within 3 mm
-    assert 1400 <= plane.n_inliers <= 1520
-    none = fit_floor_plane(wall, up=(0, 0, 1))                 # only a vertical wall
-    assert np.isnan(none.normal).all()
 
 
 def test_map_with_known_poses_matches_room(twin_pan):

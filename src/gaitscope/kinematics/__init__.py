@@ -10,6 +10,7 @@
 
 from gaitscope.kinematics.features import feature_names, segment_angles, segment_vectors
 from gaitscope.kinematics.frames import (
+    FloorPlane,
     body_frame,
     canonical_transform,
     fit_floor,
@@ -19,6 +20,6 @@ from gaitscope.kinematics.frames import (
 from gaitscope.kinematics.pig import PIG_OUTPUTS, PlugInGait
 from gaitscope.kinematics.sagittal import clinical_sagittal_angles, sagittal_angles_seed002
 
-__all__ = ["PIG_OUTPUTS", "PlugInGait", "body_frame", "canonical_transform",
+__all__ = ["PIG_OUTPUTS", "FloorPlane", "PlugInGait", "body_frame", "canonical_transform",
            "clinical_sagittal_angles", "feature_names", "fit_floor", "floor_from_feet",
            "sagittal_angles_seed002", "segment_angles", "segment_vectors", "to_body_frame"]

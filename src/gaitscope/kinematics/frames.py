@@ -1,6 +1,7 @@
 """Floor plane, the human body frame {H} and the canonical transform.
 
-- :func:`fit_floor` — robust plane fit (RANSAC, then least squares on the inliers);
+- :func:`fit_floor` — the floor plane ``n · x + d = 0`` (:class:`FloorPlane`, ``n`` unit
+  and pointing up) of 3D points: RANSAC, then least squares on the inliers;
   :func:`floor_from_feet` applies it to the still sole points of a walk.
 - :func:`body_frame` — the human body coordinate system {H} of seed 001, eq. (2);
   :func:`to_body_frame` expresses a :class:`~gaitscope.data.Motion` in it.
@@ -30,6 +31,7 @@ the tilt of {H} from the pelvis' vertical bobbing and is defined when standing s
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -38,6 +40,7 @@ from gaitscope.errors import InvalidInput
 
 __all__ = [
     "FOOT_POINTS",
+    "FloorPlane",
     "fit_floor",
     "floor_from_feet",
     "body_frame",
@@ -57,99 +60,163 @@ def _unit(v: np.ndarray) -> np.ndarray:
         return np.where(n > 0, v / np.where(n > 0, n, 1.0), np.nan)
 
 
-def _plane_lstsq(p: np.ndarray) -> tuple[np.ndarray, float]:
-    """Total-least-squares plane through points ``(n, 3)``: ``normal · x = offset``."""
-    c = p.mean(axis=0)
-    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
-    normal = vt[-1]
-    return normal, float(normal @ c)
-
-
 def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+
+
+class FloorPlane(NamedTuple):
+    """A floor plane ``normal · x + offset_m = 0``.
+
+    ``normal`` ``(3,)`` is a unit vector pointing up (towards the side the floor
+    supports), so ``normal · x + offset_m`` is the signed height of a point ``x`` above
+    the floor and ``offset_m`` the height of the origin.  When no floor was found,
+    ``normal`` and ``offset_m`` are NaN and ``n_inliers`` is 0.
+    """
+
+    normal: np.ndarray
+    offset_m: float
+    n_inliers: int
+
+
+def _no_floor() -> FloorPlane:
+    return FloorPlane(np.full(3, np.nan), float("nan"), 0)
+
+
+def _oriented(normals: np.ndarray, towards: np.ndarray) -> np.ndarray:
+    """``normals (..., 3)`` flipped where they point away from ``towards (3,)``."""
+    return normals * np.where(normals @ towards < 0, -1.0, 1.0)[..., None]
 
 
 def fit_floor(
     points: np.ndarray,
     *,
-    threshold_m: float = 0.01,
-    n_iter: int = 200,
     up: Sequence[float] | None = (0.0, 0.0, 1.0),
+    threshold_m: float = 0.02,
+    max_tilt_deg: float | None = 15.0,
+    large_fraction: float = 0.3,
+    n_iterations: int = 400,
+    min_inliers: int = 50,
+    max_sample: int = 4000,
     seed: int | np.random.Generator | None = 0,
-) -> tuple[np.ndarray, float]:
-    """Fit a plane ``normal · x = offset_m`` robustly to 3D points.
+) -> FloorPlane:
+    """The floor plane ``normal · x + offset_m = 0`` of 3D points, normal pointing up.
 
-    RANSAC over ``n_iter`` random triples picks the plane with most points within
-    ``threshold_m``; the plane is then refitted by total least squares (SVD) to those
-    inliers, whose choice is then refined around the refitted plane (at most 3 times),
-    so noiseless points on a plane are recovered to rounding error and the result does
-    not depend on which triples RANSAC happened to draw.
+    RANSAC: ``n_iterations`` planes through three points drawn from (at most
+    ``max_sample`` of) the points; with ``up`` given, those tilted more than
+    ``max_tilt_deg`` from it are dropped and, of the planes holding at least
+    ``large_fraction`` of the best one's inliers (points within ``threshold_m``), the
+    lowest along ``up`` (mean height of its inliers) is the floor — a room's floor, not
+    its ceiling or a table.  Without ``up``, the plane with most inliers wins.  The
+    plane is then refitted by total least squares (SVD) to its inliers, and the inliers
+    chosen again around it, until they no longer change (at most 3 refits), so
+    noiseless points on a plane are recovered to rounding error.
 
     Parameters
     ----------
     points
-        Shape ``(n, 3)``, metres; rows with NaN are ignored.  At least 3 finite,
-        non-collinear points.
-    threshold_m
-        Inlier distance of RANSAC, metres.
-    n_iter
-        Number of random triples tried.
+        Shape ``(n, 3)`` (or ``(..., 3)``), metres; rows with NaN are ignored.
     up
-        The normal is oriented so that ``normal · up ≥ 0``; ``None`` keeps the SVD's
-        sign.
+        Expected up direction ``(3,)`` in the points' frame (``(0, -1, 0)`` for the
+        frame of an upright camera); the normal is returned pointing along it.
+        ``None``: no preferred direction (``max_tilt_deg`` and ``large_fraction`` are
+        not used, and the normal's sign is the SVD's).
+    threshold_m
+        Inlier distance from the plane, metres.
+    max_tilt_deg
+        Largest angle between a candidate's normal and ``up``; ``None``: any.
+    large_fraction
+        Candidates with at least this fraction of the best candidate's inliers count as
+        large, in ``(0, 1]``; 1 takes the plane with most inliers.
+    n_iterations
+        RANSAC hypotheses (three points each).
+    min_inliers
+        Fewest inliers of a floor (≥ 3); fewer finite points or inliers: no floor.
+    max_sample
+        Largest number of points the hypotheses are drawn from and scored on (the
+        refits use all points).
     seed
-        Seed or generator of the random triples (the default is deterministic).
+        Seed or generator of the random draws (the default is deterministic).
 
     Returns
     -------
-    normal : numpy.ndarray
-        Unit normal, shape ``(3,)``.
-    offset_m : float
-        Signed distance of the plane from the origin along ``normal``, metres.
+    FloorPlane
+        ``normal (3,)`` unit, ``offset_m`` and the number of inliers; NaN normal and
+        offset (0 inliers) when there are fewer than ``min_inliers`` finite points, the
+        points are collinear, or no candidate qualifies.
+
+    Raises
+    ------
+    InvalidInput
+        If ``points`` is not ``(..., 3)`` or a parameter is out of range.
     """
+    owner = "fit_floor"
     p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise InvalidInput(f"expected shape (n, 3), got {p.shape}",
-                           source="fit_floor", field="points")
-    p = p[np.isfinite(p).all(axis=1)]
-    if len(p) < 3:
-        raise InvalidInput(f"need at least 3 finite points, got {len(p)}",
-                           source="fit_floor", field="points")
-    if not threshold_m > 0:
-        raise InvalidInput(f"must be > 0, got {threshold_m}", source="fit_floor",
-                           field="threshold_m")
-    spread = np.linalg.svd(p - p.mean(axis=0), compute_uv=False)
-    if spread[1] <= 1e-9 * max(spread[0], 1e-300):
-        raise InvalidInput("points are collinear: no unique plane", source="fit_floor",
+    if p.ndim < 1 or p.shape[-1] != 3:
+        raise InvalidInput(f"expected shape (n, 3), got {p.shape}", source=owner,
                            field="points")
+    p = p.reshape(-1, 3)
+    p = p[np.isfinite(p).all(axis=1)]
+    if not threshold_m > 0:
+        raise InvalidInput(f"must be > 0, got {threshold_m}", source=owner,
+                           field="threshold_m")
+    if not 0 < large_fraction <= 1:
+        raise InvalidInput(f"must be in (0, 1], got {large_fraction}", source=owner,
+                           field="large_fraction")
+    for name, value, least in (("n_iterations", n_iterations, 1),
+                               ("min_inliers", min_inliers, 3), ("max_sample", max_sample, 3)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+            raise InvalidInput(f"expected a whole number ≥ {least}, got {value!r}",
+                               source=owner, field=name)
+    u = None
+    if up is not None:
+        u = np.asarray(up, dtype=float)
+        if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
+            raise InvalidInput(f"expected a finite non-zero (3,) vector, got {up!r}",
+                               source=owner, field="up")
+        u = u / np.linalg.norm(u)
+    if len(p) < min_inliers:
+        return _no_floor()
     rng = _rng(seed)
-    best = np.ones(len(p), dtype=bool)
-    best_count = -1
-    if len(p) > 3:
-        triples = np.stack([rng.choice(len(p), 3, replace=False) for _ in range(n_iter)])
-        a, b, c = p[triples[:, 0]], p[triples[:, 1]], p[triples[:, 2]]
-        normals = np.cross(b - a, c - a)
-        lengths = np.linalg.norm(normals, axis=1)
-        ok = lengths > 1e-12
-        normals = normals[ok] / lengths[ok, None]
-        offsets = np.einsum("kj,kj->k", normals, a[ok])
-        dist = np.abs(p @ normals.T - offsets)  # (n, k)
-        counts = (dist <= threshold_m).sum(axis=0)
-        if counts.size:
-            k = int(np.argmax(counts))
-            best, best_count = dist[:, k] <= threshold_m, int(counts[k])
-    if best_count < 3:
-        best = np.ones(len(p), dtype=bool)
-    normal, offset = _plane_lstsq(p[best])
-    for _ in range(3):  # re-select inliers around the refitted plane: order-independent
-        again = np.abs(p @ normal - offset) <= threshold_m
-        if again.sum() < 3 or np.array_equal(again, best):
-            break
-        best = again
-        normal, offset = _plane_lstsq(p[best])
-    if up is not None and normal @ np.asarray(up, dtype=float) < 0:
-        normal, offset = -normal, -offset
-    return normal, offset
+    sub = p[rng.choice(len(p), min(len(p), max_sample), replace=False)]
+    spread = np.linalg.svd(sub - sub.mean(axis=0), compute_uv=False)
+    if spread[1] <= 1e-9 * max(spread[0], 1e-300):        # collinear: no unique plane
+        return _no_floor()
+    tri = sub[rng.integers(0, len(sub), (n_iterations, 3))]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    ok = norm > 1e-12
+    n, a = n[ok] / norm[ok, None], tri[ok, 0]
+    if u is not None:
+        n = _oriented(n, u)
+        if max_tilt_deg is not None:
+            keep = n @ u > np.cos(np.deg2rad(max_tilt_deg))
+            n, a = n[keep], a[keep]
+    if not len(n):
+        return _no_floor()
+    d = -np.einsum("ij,ij->i", n, a)
+    near = np.abs(sub @ n.T + d) < threshold_m            # (points, hypotheses)
+    counts = near.sum(axis=0)
+    if u is None:
+        best = int(np.argmax(counts))
+    else:
+        height = (sub @ u) @ near / np.maximum(counts, 1)  # mean height of the inliers
+        large = counts >= large_fraction * counts.max()
+        best = np.flatnonzero(large)[np.argmin(height[large])]
+    normal, offset = n[best], float(d[best])
+    chosen = None
+    for _ in range(3):                                    # least-squares refits
+        inliers = np.abs(p @ normal + offset) < threshold_m
+        if inliers.sum() < min_inliers:
+            return _no_floor()
+        if chosen is not None and np.array_equal(inliers, chosen):
+            break                                         # the same plane again
+        chosen = inliers
+        c = p[inliers].mean(axis=0)
+        normal = _oriented(np.linalg.svd(p[inliers] - c, full_matrices=False)[2][2],
+                           normal if u is None else u)
+        offset = -float(normal @ c)
+    inliers = np.abs(p @ normal + offset) < threshold_m
+    return FloorPlane(normal, offset, int(inliers.sum()))
 
 
 def floor_from_feet(
@@ -159,13 +226,14 @@ def floor_from_feet(
     still_fraction: float = 0.1,
     threshold_m: float = 0.005,
     seed: int | np.random.Generator | None = 0,
-) -> tuple[np.ndarray, float]:
+) -> FloorPlane:
     """Floor plane from the sole points of a walk while they are still (stance).
 
     For each point in ``names`` the ``still_fraction`` of frames with the lowest speed
     is kept (a sole point is still only while it is on the floor); :func:`fit_floor`
-    fits the plane.  The frame-free speed criterion works in any frame (lab, camera).
-    The normal is oriented towards the body (``mid_hip``, else the mean of all points).
+    fits the plane with most inliers among them.  The frame-free speed criterion works
+    in any frame (lab, camera).  The normal is oriented towards the body (``mid_hip``,
+    else the mean of all points).
 
     Parameters
     ----------
@@ -178,13 +246,20 @@ def floor_from_feet(
         0.1 recovers the floor to 1e-4°; 0.3 lets rolling heels in (0.1–0.2° tilt).
     threshold_m
         RANSAC inlier distance, metres.
+    seed
+        Seed or generator of RANSAC's draws.
 
     Returns
     -------
-    normal : numpy.ndarray
-        Unit normal ``(3,)`` pointing up (towards the body).
-    offset_m : float
-        Plane offset: ``normal · x = offset_m`` on the floor.
+    FloorPlane
+        ``normal · x + offset_m = 0`` on the floor, ``normal (3,)`` unit pointing up
+        (towards the body), and the number of still points on it.
+
+    Raises
+    ------
+    InvalidInput
+        If there are fewer than 3 frames, no finite sole point, or no plane through the
+        still sole points (fewer than 3 of them, or all on one line).
     """
     if not 0 < still_fraction <= 1:
         raise InvalidInput(f"must be in (0, 1], got {still_fraction}",
@@ -207,12 +282,15 @@ def floor_from_feet(
     if not chosen:
         raise InvalidInput(f"no finite trajectory among {', '.join(names)}",
                            source="floor_from_feet", field="positions")
-    normal, offset = fit_floor(np.concatenate(chosen), threshold_m=threshold_m, up=None,
-                               seed=seed)
+    plane = fit_floor(np.concatenate(chosen), up=None, threshold_m=threshold_m,
+                      n_iterations=200, min_inliers=3, seed=seed)
+    if not np.isfinite(plane.normal).all():
+        raise InvalidInput("no plane through the still sole points (fewer than 3, or all "
+                           "on one line)", source="floor_from_feet", field="positions")
     body = motion["mid_hip"] if "mid_hip" in motion else motion.positions.reshape(-1, 3)
-    if np.nanmean(body @ normal) - offset < 0:
-        normal, offset = -normal, -offset
-    return normal, offset
+    if np.nanmean(body @ plane.normal) + plane.offset_m < 0:
+        plane = FloorPlane(-plane.normal, -plane.offset_m, plane.n_inliers)
+    return plane
 
 
 def floor_normal_of(motion: Motion, floor_normal: Sequence[float] | None, owner: str

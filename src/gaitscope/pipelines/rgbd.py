@@ -163,7 +163,7 @@ class RGBDCapture:
 
     def _static_pose(self, depth_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World → camera of a still camera: its own frame, levelled on the floor."""
-        from gaitscope.rgbd import fit_floor_plane
+        from gaitscope.kinematics import fit_floor
         from gaitscope.rgbd.lift import back_project
 
         if self.level_ is None:
@@ -172,7 +172,7 @@ class RGBDCapture:
             z = depth_m[v, u]
             ok = np.isfinite(z)
             pts = back_project(np.stack([u[ok], v[ok]], -1).astype(float), z[ok], self.camera)
-            plane = fit_floor_plane(pts, up=(0.0, -1.0, 0.0))     # camera y points down
+            plane = fit_floor(pts, up=(0.0, -1.0, 0.0))     # camera y points down
             if not np.isfinite(plane.normal).all():
                 raise InvalidInput("no floor in the first depth frame, and no map to level "
                                    "the world with", source=_SOURCE, field="depth")

@@ -5,7 +5,8 @@ per-joint Kalman tracking, an ORB keyframe map of the room and masked relocaliza
 - :mod:`~gaitscope.rgbd.lift`: robust depth at each keypoint, pin-hole back-projection;
 - :mod:`~gaitscope.rgbd.tracking`: per-joint Kalman filter that predicts lost joints;
 - :mod:`~gaitscope.rgbd.stream`: the frame-by-frame processor with latency;
-- :mod:`~gaitscope.rgbd.mapping`: keyframe map (ORB + 3D points), floor plane, save/load;
+- :mod:`~gaitscope.rgbd.mapping`: keyframe map (ORB + 3D points), floor plane
+  (:func:`gaitscope.kinematics.fit_floor`), save/load;
 - :mod:`~gaitscope.rgbd.localize`: seed 001's human mask, relocalization, tracking;
 - :mod:`~gaitscope.rgbd.metrics`: the TUM benchmark's ATE and RPE.
 """
@@ -13,7 +14,7 @@ per-joint Kalman tracking, an ORB keyframe map of the room and masked relocaliza
 from gaitscope.rgbd.depth import DepthFilter, bilateral_depth, fill_holes, filter_depth
 from gaitscope.rgbd.lift import SURFACE_OFFSET_M, DepthLifter, back_project, sample_depth
 from gaitscope.rgbd.localize import CameraPose, Localizer, Trajectory, human_mask
-from gaitscope.rgbd.mapping import KeyframeMap, MapBuilder, fit_floor_plane, load_map, save_map
+from gaitscope.rgbd.mapping import KeyframeMap, MapBuilder, load_map, save_map
 from gaitscope.rgbd.metrics import align_rigid, ate_rmse, relative_pose_error
 from gaitscope.rgbd.stream import RGBDFrameResult, RGBDStream, results_to_motion
 from gaitscope.rgbd.tracking import JointTracker
@@ -21,5 +22,5 @@ from gaitscope.rgbd.tracking import JointTracker
 __all__ = ["SURFACE_OFFSET_M", "CameraPose", "DepthFilter", "DepthLifter", "JointTracker",
            "KeyframeMap", "Localizer", "MapBuilder", "RGBDFrameResult", "RGBDStream",
            "Trajectory", "align_rigid", "ate_rmse", "back_project", "bilateral_depth",
-           "fill_holes", "filter_depth", "fit_floor_plane", "human_mask", "load_map",
+           "fill_holes", "filter_depth", "human_mask", "load_map",
            "relative_pose_error", "results_to_motion", "sample_depth", "save_map"]

@@ -22,12 +22,12 @@ import os
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
+from gaitscope.kinematics import fit_floor
 from gaitscope.rgbd._features import (
     OrbParams,
     backproject,
@@ -37,18 +37,9 @@ from gaitscope.rgbd._features import (
     solve_pnp,
 )
 
-__all__ = ["KeyframeMap", "MapBuilder", "FloorPlane", "fit_floor_plane", "save_map",
-           "load_map"]
+__all__ = ["KeyframeMap", "MapBuilder", "save_map", "load_map"]
 
 _FORMAT = 1
-
-
-class FloorPlane(NamedTuple):
-    """A plane ``normal · x + offset_m = 0``; ``normal (3,)`` unit, pointing up (NaN: none)."""
-
-    normal: np.ndarray
-    offset_m: float
-    n_inliers: int
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,75 +172,6 @@ def load_map(path: str | os.PathLike[str]) -> KeyframeMap:
         raise InvalidInput(f"malformed map ({exc})", source=p) from None
 
 
-def fit_floor_plane(points_m: np.ndarray, *, up: tuple[float, float, float] = (0.0, 0.0, 1.0),
-                    threshold_m: float = 0.02, max_tilt_deg: float = 15.0,
-                    n_iterations: int = 400, min_inliers: int = 50, large_fraction: float = 0.3,
-                    seed: int = 0) -> FloorPlane:
-    """The floor: the lowest large plane whose normal is near ``up`` (RANSAC, then LSQ).
-
-    Parameters
-    ----------
-    points_m
-        Points ``(N, 3)``, metres (NaN rows ignored).
-    up
-        Expected up direction in the points' frame (``(0, -1, 0)`` for a world frame
-        that is an upright camera's frame).
-    threshold_m
-        Inlier distance.
-    max_tilt_deg
-        Largest angle between a candidate plane's normal and ``up``.
-    n_iterations
-        RANSAC hypotheses (three points each).
-    min_inliers
-        Fewer inliers: no floor (NaN normal).
-    large_fraction
-        Candidate planes with at least this fraction of the best plane's inliers count
-        as large; the lowest of them (along ``up``) is the floor.
-    seed
-        Seeds the sampling.
-
-    Returns
-    -------
-    FloorPlane
-        ``normal`` (unit, along ``up``), ``offset_m`` and the inlier count.
-    """
-    P = np.asarray(points_m, float).reshape(-1, 3)
-    P = P[np.isfinite(P).all(axis=1)]
-    u = np.asarray(up, float)
-    u = u / np.linalg.norm(u)
-    none = FloorPlane(np.full(3, np.nan), float("nan"), 0)
-    if len(P) < max(3, min_inliers):
-        return none
-    rng = np.random.default_rng(seed)
-    sub = P[rng.choice(len(P), min(len(P), 4000), replace=False)]
-    tri = sub[rng.integers(0, len(sub), (n_iterations, 3))]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    norm = np.linalg.norm(n, axis=1)
-    ok = norm > 1e-12
-    n = n[ok] / norm[ok, None]
-    n *= np.sign(n @ u)[:, None]
-    keep = n @ u > np.cos(np.deg2rad(max_tilt_deg))
-    n, d = n[keep], -np.einsum("ij,ij->i", n[keep], tri[ok][keep, 0])
-    if not len(n):
-        return none
-    near = np.abs(sub @ n.T + d) < threshold_m             # (points, hypotheses)
-    counts = near.sum(axis=0)
-    height = (sub @ u) @ near / np.maximum(counts, 1)     # mean height of the inliers
-    large = counts >= large_fraction * counts.max()
-    best = np.flatnonzero(large)[np.argmin(height[large])]
-    normal, offset = n[best], d[best]
-    for _ in range(3):                                    # least-squares refits
-        inl = np.abs(P @ normal + offset) < threshold_m
-        if inl.sum() < min_inliers:
-            return none
-        c = P[inl].mean(axis=0)
-        normal = np.linalg.svd(P[inl] - c, full_matrices=False)[2][2]
-        normal *= np.sign(normal @ u)
-        offset = -float(normal @ c)
-    inl = np.abs(P @ normal + offset) < threshold_m
-    return FloorPlane(normal, offset, int(inl.sum()))
-
-
 class MapBuilder:
     """Build a :class:`KeyframeMap` from RGB-D frames of the empty room.
 
@@ -319,7 +241,8 @@ class MapBuilder:
         MapBuilder
             With ``map_`` (:class:`KeyframeMap`), ``R_``, ``t_`` (the poses of every
             frame, NaN where chaining failed), ``inliers_ (F,)`` (PnP inliers when
-            chaining, −1 for given poses) and ``keyframes_`` (frame indices).
+            chaining, −1 for given poses), ``keyframes_`` (frame indices) and ``floor_``
+            (the :class:`~gaitscope.kinematics.FloorPlane` of the map points).
         """
         owner = "MapBuilder.build"
         colors = np.asarray(colors)
@@ -381,7 +304,7 @@ class MapBuilder:
         points = np.concatenate(pts) if pts else np.zeros((0, 3))
         up = self.up if self.up is not None else ((0.0, 0.0, 1.0) if known
                                                   else tuple(-Rs[0][1]))
-        floor = fit_floor_plane(points, up=up, threshold_m=self.floor_threshold_m)
+        floor = fit_floor(points, up=up, threshold_m=self.floor_threshold_m)
         self.map_ = KeyframeMap(points, np.concatenate(descs).astype(np.uint8),
                                 np.concatenate(owners), Rs[kf], ts[kf], np.asarray(kf),
                                 camera.K, camera.dist, camera.size, floor.normal,
