@@ -11,7 +11,7 @@ with the peak at the second, M, and toes).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -19,13 +19,15 @@ from gaitscope.data import Events, Motion
 from gaitscope.errors import InvalidInput
 from gaitscope.sim.walking import BALL_FRACTION
 
-if TYPE_CHECKING:
-    from gaitscope.sim.walkway import Walkway
+__all__ = ["LIFT_M", "PLANTED_M", "SensorGrid", "FootModel", "find_stances", "double_supports",
+           "foot_forces", "stance_anchors", "load_shares"]
 
 _REGION_EDGES = np.array([0.30, 0.55])
 _EDGE_M = 0.002     # width of the footprint outline's soft edge
-_LIFT_M = 0.010     # a heel / M point this far above its planted height carries no load
-_PLANTED_M = 0.002  # a point within this of its lowest height is planted
+LIFT_M = 0.010
+"""A heel / M point this far (metres) above its planted height carries no load."""
+PLANTED_M = 0.002
+"""A point within this (metres) of its lowest height is planted."""
 # outline: distance from the heel, lateral and medial half-widths, all / foot length
 _PROFILE = np.array([
     [0.0, .02, .06, .12, .20, .28, .36, .45, .55, .63, .72, .80, .88, .95, 1.0],
@@ -44,15 +46,30 @@ _KERNELS = ((0, 0.45, 0.13, 0.0, 0.08, 0.0),      # heel, whole pad
             (3, 0.20, 0.89, -0.06, 0.03, 0.07))   # lesser toes
 
 
+class SensorGrid(Protocol):
+    """The sensing area a footprint is rendered on (a :class:`~gaitscope.sim.walkway.Walkway`).
+
+    Walkway coordinates, metres: ``rows × cols`` square sensors of side ``pitch_m``
+    starting at ``sensing_offset_m``; ``on_sensors(xy (..., 2)) -> (...)`` bool.
+    """
+
+    pitch_m: float
+    rows: int
+    cols: int
+    sensing_offset_m: tuple[float, float] | None
+
+    def on_sensors(self, xy_m: np.ndarray) -> np.ndarray: ...
+
+
 def _smoothstep(x: np.ndarray, a: float, b: float) -> np.ndarray:
     s = np.clip((np.asarray(x, float) - a) / (b - a), 0.0, 1.0)
     return s * s * (3 - 2 * s)
 
 
-def _stances(motion: Motion, events: Events | None) -> list[list]:
+def find_stances(motion: Motion, events: Events | None) -> list[list]:
     """``[side, start_s, end_s, complete]`` of each stance, sorted by start.
 
-    Without events, a foot is down while its lowest point is within ``_LIFT_M`` of its
+    Without events, a foot is down while its lowest point is within ``LIFT_M`` of its
     lowest height.  Stances cut by the recording's edges get the mean stance time.
     """
     if events is None or not len(events):
@@ -60,7 +77,7 @@ def _stances(motion: Motion, events: Events | None) -> list[list]:
         t = motion.times_s
         for s in "LR":
             low = np.fmin(motion[f"heel_{s.lower()}"][:, 2], motion[f"toe_{s.lower()}"][:, 2])
-            h = low - (np.nanmin(low) + _LIFT_M)
+            h = low - (np.nanmin(low) + LIFT_M)
             for kind, edge in (("heel_strike", (h[:-1] >= 0) & (h[1:] < 0)),
                                ("toe_off", (h[:-1] < 0) & (h[1:] >= 0))):
                 i = np.flatnonzero(edge)
@@ -93,7 +110,7 @@ def _stances(motion: Motion, events: Events | None) -> list[list]:
     return sorted(out, key=lambda st: st[1])
 
 
-def _double_supports(stances: list[list]) -> list[tuple[float, float, int, int]]:
+def double_supports(stances: list[list]) -> list[tuple[float, float, int, int]]:
     """``(start_s, end_s, leading foot, trailing foot)`` (0 = L, 1 = R) of each overlap."""
     out = []
     for _, a0, a1, _ in (st for st in stances if st[0] == "L"):
@@ -103,7 +120,7 @@ def _double_supports(stances: list[list]) -> list[tuple[float, float, int, int]]
     return sorted(out)
 
 
-def _foot_forces(times: np.ndarray, stances: list[list], ds: list[tuple], bw: float,
+def foot_forces(times: np.ndarray, stances: list[list], ds: list[tuple], bw: float,
                  swing: float) -> tuple[np.ndarray, np.ndarray]:
     """Vertical force of each foot ``(frames, 2)`` and its stance index (−1: swing)."""
     c = np.array([(a + b) / 2 for a, b, _, _ in ds])
@@ -129,7 +146,7 @@ def _foot_forces(times: np.ndarray, stances: list[list], ds: list[tuple], bw: fl
     return share * (bw * (1.0 + swing * np.cos(2 * np.pi * psi)))[:, None], active
 
 
-def _anchors(motion: Motion, stances: list[list], planted: dict[str, float]
+def stance_anchors(motion: Motion, stances: list[list], planted: dict[str, float]
              ) -> list[tuple[np.ndarray, np.ndarray] | None]:
     """Lab ``(x, y)`` of the planted heel and M of each stance (None: no frames in it).
 
@@ -147,7 +164,7 @@ def _anchors(motion: Motion, stances: list[list], planted: dict[str, float]
         pts = {p: motion[f"{p}_{side.lower()}"][during] for p in ("heel", "toe")}
         xy = {}
         for p, xyz in pts.items():
-            down = xyz[:, 2] <= planted[f"{p}_{side.lower()}"] + _PLANTED_M
+            down = xyz[:, 2] <= planted[f"{p}_{side.lower()}"] + PLANTED_M
             xy[p] = np.nanmedian(xyz[down, :2], axis=0) if down.any() else None
         vec = np.nanmean(pts["toe"][:, :2] - pts["heel"][:, :2], axis=0)
         xy["vec"] = vec / np.hypot(*vec) * np.nanmedian(np.linalg.norm(pts["toe"] - pts["heel"],
@@ -174,7 +191,7 @@ def _anchors(motion: Motion, stances: list[list], planted: dict[str, float]
     return out
 
 
-def _shares(s: np.ndarray, c_heel: np.ndarray, c_m: np.ndarray) -> np.ndarray:
+def load_shares(s: np.ndarray, c_heel: np.ndarray, c_m: np.ndarray) -> np.ndarray:
     """Load fractions of heel, midfoot, forefoot and toes over a stance, ``(frames, 4)``.
 
     The forefoot takes over from the heel as the stance phase ``s`` goes 0.15 → 0.65,
@@ -192,7 +209,7 @@ def _shares(s: np.ndarray, c_heel: np.ndarray, c_m: np.ndarray) -> np.ndarray:
     return np.where(ok, raw / np.where(ok, total, 1.0), by_phase)
 
 
-class _Foot:
+class FootModel:
     """A footprint: outline, four load components of 1 N each, their COPs and regions.
 
     Foot coordinates: ``u`` from the heel along the foot, ``v`` to its left, metres.
@@ -262,14 +279,14 @@ class _Foot:
         uu, vv = np.r_[u, u[::-1]], np.r_[left, right[::-1]]
         return self.heel + uu[:, None] * self.dir + vv[:, None] * self.left
 
-    def coverage(self, walkway: Walkway) -> float:
+    def coverage(self, walkway: SensorGrid) -> float:
         """Fraction of the footprint's area on the sensors."""
         u, v, _ = self._grid
         S = self.outline_weight(u, v)
         xy = self.heel + u[..., None] * self.dir + v[..., None] * self.left
         return float((S * walkway.on_sensors(xy)).sum() / S.sum())
 
-    def cells(self, walkway: Walkway, supersample: int) -> tuple[np.ndarray, np.ndarray]:
+    def cells(self, walkway: SensorGrid, supersample: int) -> tuple[np.ndarray, np.ndarray]:
         """Flat indices of the sensors under the footprint, ``(n,)``, and their mean
         load components, ``(4, n)`` in 1/m²."""
         poly, p = self.outline(), walkway.pitch_m

@@ -15,14 +15,15 @@ import numpy as np
 
 from gaitscope.data import CameraRig
 from gaitscope.errors import InvalidInput
-from gaitscope.sim.targets import (
+from gaitscope.sim._boards import (
     ViewSettings,
-    _generator,
-    _rays,
-    _render,
-    _settings,
+    checked_generator,
+    checked_settings,
     checkerboard_target,
+    render_board,
+    subpixel_rays,
 )
+from gaitscope.sim._lab_objects import rig_focus
 
 __all__ = ["SharedBoardView", "shared_board_views"]
 
@@ -87,13 +88,11 @@ def shared_board_views(rig: CameraRig, *, inner_corners: tuple[int, int] = (9, 6
         One per placement; corners are row-major as
         ``checkerboard_target(inner_corners, square_m).corners_m``.
     """
-    from gaitscope.sim._lab_objects import rig_focus
-
     if not isinstance(rig, CameraRig):
         raise InvalidInput(f"expected a CameraRig, got {type(rig).__name__}", source=_SOURCE,
                            field="rig")
-    settings = _settings(settings)
-    rng = _generator(rng)
+    settings = checked_settings(settings)
+    rng = checked_generator(rng)
     if isinstance(n_views, bool) or not isinstance(n_views, int | np.integer) or n_views < 0:
         raise InvalidInput(f"must be a whole number ≥ 0, got {n_views!r}", source=_SOURCE,
                            field="n_views")
@@ -106,7 +105,7 @@ def shared_board_views(rig: CameraRig, *, inner_corners: tuple[int, int] = (9, 6
     ahead /= np.linalg.norm(ahead)
     side = np.cross(ahead, [0.0, 0.0, 1.0])
     side /= np.linalg.norm(side)
-    rays = [_rays(cam, settings.supersample) for cam in rig]
+    rays = [subpixel_rays(cam, settings.supersample) for cam in rig]
     views = []
     for _ in range(int(n_views)):
         p = (eye + ahead * rng.uniform(*distance_m) + side * rng.uniform(-0.4, 0.4)
@@ -131,7 +130,7 @@ def shared_board_views(rig: CameraRig, *, inner_corners: tuple[int, int] = (9, 6
             if not seen:
                 images.append(None)
                 continue
-            images.append(_render(rays[c], cam, target, R, t, rng, settings))
+            images.append(render_board(rays[c], cam, target, R, t, rng, settings))
             corners[c] = cam.project(target.corners_m @ R_w.T + t_w)
         views.append(SharedBoardView(tuple(images), corners, R_w, t_w))
     return views

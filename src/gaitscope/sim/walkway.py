@@ -64,14 +64,14 @@ from gaitscope.data.timeseries import resample_linear
 from gaitscope.data.validate import set_frozen
 from gaitscope.errors import InvalidInput
 from gaitscope.sim._plantar import (
-    _LIFT_M,
-    _PLANTED_M,
-    _anchors,
-    _double_supports,
-    _Foot,
-    _foot_forces,
-    _shares,
-    _stances,
+    LIFT_M,
+    PLANTED_M,
+    FootModel,
+    double_supports,
+    find_stances,
+    foot_forces,
+    load_shares,
+    stance_anchors,
 )
 
 __all__ = ["Walkway", "FootStep", "WalkwayTruth", "render_pressure", "walkway_camera",
@@ -322,34 +322,34 @@ def render_pressure(data: Trial | Motion, walkway: Walkway, *, body_mass_kg: flo
     names = [f"{p}_{s}" for s in "lr" for p in ("heel", "toe")]
     pos = {k: resample_linear(motion[k], t_m, times) for k in names}
     planted = {k: float(np.nanmin(motion[k][:, 2])) for k in names}
-    stances = _stances(motion, events)
-    ds = _double_supports(stances)
-    force, active = _foot_forces(times, stances, ds, bw, swing)
+    stances = find_stances(motion, events)
+    ds = double_supports(stances)
+    force, active = foot_forces(times, stances, ds, bw, swing)
 
     n = len(times)
     kpa = np.zeros((n, walkway.rows * walkway.cols))
     region, cop = np.zeros((n, 2, 3)), np.full((n, 2, 2), np.nan)
     steps = []
     for k, ((side, start, end, complete), anchor) in enumerate(
-            zip(stances, _anchors(motion, stances, planted), strict=True)):
+            zip(stances, stance_anchors(motion, stances, planted), strict=True)):
         if anchor is None:
             continue
         s, j = side.lower(), "LR".index(side)
         idx = np.flatnonzero(active[:, j] == k)
-        contact = [np.clip(1 - (pos[f"{p}_{s}"][idx, 2] - planted[f"{p}_{s}"]) / _LIFT_M, 0, 1)
+        contact = [np.clip(1 - (pos[f"{p}_{s}"][idx, 2] - planted[f"{p}_{s}"]) / LIFT_M, 0, 1)
                    for p in ("heel", "toe")]
-        load = force[idx, j, None] * _shares((times[idx] - start) / (end - start), *contact)
+        load = force[idx, j, None] * load_shares((times[idx] - start) / (end - start), *contact)
         heel_xy, m_xy = (walkway.to_walkway(a) for a in anchor)
-        foot = _Foot(side, heel_xy, m_xy)
+        foot = FootModel(side, heel_xy, m_xy)
         peak_s = math.nan
         if len(idx):  # the step's highest pressure is at M: put M where toe_* is then
             i = idx[int(np.argmax(load @ foot.density(m_xy)))]
             peak_s = float(times[i])
             toe = walkway.to_walkway(pos[f"toe_{s}"][i])
-            if pos[f"toe_{s}"][i, 2] <= planted[f"toe_{s}"] + _PLANTED_M \
+            if pos[f"toe_{s}"][i, 2] <= planted[f"toe_{s}"] + PLANTED_M \
                     and np.hypot(*(toe - m_xy)) > 1e-6:  # toe_* slid while down
                 m_xy = toe
-                foot = _Foot(side, heel_xy, m_xy)
+                foot = FootModel(side, heel_xy, m_xy)
         cells, dens = foot.cells(walkway, supersample)
         kpa[np.ix_(idx, cells)] += load @ dens / 1e3
         region[idx, j] = load @ foot.region
