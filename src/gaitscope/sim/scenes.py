@@ -15,19 +15,34 @@ as PNG, depth as 16-bit PNG and pressure as Tekscan-style ASCII.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from gaitscope.data import Motion, Trial
+from gaitscope import io
+from gaitscope.data import CameraRig, Motion, Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.io.depth import write_depth_png
+from gaitscope.io.files import atomic_path
+from gaitscope.io.tracks import write_tracks
+from gaitscope.io.video import write_image_sequence
+from gaitscope.sim import cameras, rgbd
+from gaitscope.sim import walkway as ww
 from gaitscope.sim.anthropometry import random_body
+from gaitscope.sim.cameras import smooth_at
+from gaitscope.sim.cohort import AREA_M
+from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.patterns import PATTERNS, random_style
 from gaitscope.sim.subject_walk import simulate_walk
+from gaitscope.sim.targets import checkerboard_views, shared_board_views
 
 __all__ = ["Scene", "SCENES", "stereo_lab", "rgbd_robot", "walkway_lab", "write_scene",
            "make_scene"]
@@ -91,8 +106,6 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
         to :func:`gaitscope.sim.cameras.stereo_rig` (``distance_m``, ``baseline_m``,
         ``image_size``, ``focal_px`` …).
     """
-    from gaitscope.sim import cameras
-
     rng = np.random.default_rng(seed)
     trial = _subject_trial(rng, pattern, duration_s=duration_s, rate_hz=100.0,
                            start_xy=(0.3, 0.0))
@@ -105,8 +118,6 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
                                   start_offsets_s=offsets, rng=rng)
     sensors: dict[str, Any] = {"rig": rig, "markers": markers, "rod": rod, "drop": drop}
     if calibration_views:
-        from gaitscope.sim.targets import checkerboard_views
-
         sensors["checkerboard"] = {cam.name: checkerboard_views(cam, n_views=calibration_views,
                                                                 square_m=board_square_m,
                                                                 rng=rng) for cam in rig}
@@ -115,10 +126,6 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
         sensors["marker_images"] = cameras.render_marker_images(trial.motion, rig[0], frames,
                                                                 rng=rng)
     if extrinsic_views:
-        import dataclasses
-
-        from gaitscope.sim.targets import shared_board_views
-
         sensors["extrinsic"] = shared_board_views(rig, square_m=board_square_m,
                                                   n_views=extrinsic_views, rng=rng)
         pole = Motion(rod.points_m[None], tuple(f"rod_{i}" for i in range(len(rod.points_m))),
@@ -147,9 +154,6 @@ def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
         ``(color, depth_m, R, t)`` from poses spread over it (the pre-built map of
         seed 001 §II.B).
     """
-    from gaitscope.sim import rgbd
-    from gaitscope.sim.cohort import AREA_M
-
     rng = np.random.default_rng(seed)
     heading = float(np.arctan2(AREA_M[1], AREA_M[0]))
     trial = _subject_trial(rng, pattern, duration_s=3.5, rate_hz=30.0, heading_rad=heading,
@@ -163,8 +167,6 @@ def rgbd_robot(*, seed: int = 0, pattern: str = "normal", moving: bool = True,
         poses = rgbd.static_camera(motion, position_m=(centre[0] + 2.3, centre[1] - 1.8, 1.0),
                                    target_m=(centre[0], centre[1], 0.8))
     seq = rgbd.render_sequence(motion, poses, camera=camera, rng=rng, noise=noise)
-    from gaitscope.sim.detector import detect_keypoints
-
     height = trial.subject.height_m if trial.subject is not None else 1.75
     kp, _ = detect_keypoints(seq.joints, camera.camera((np.eye(3), np.zeros(3))),
                              model="body25", rng=np.random.default_rng([seed, 1]),
@@ -203,8 +205,6 @@ def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0
         satisfies seed 000 eq. (2), ``corners`` (a', b', c', d' pixels, ``(4, 2)``),
         ``keypoints`` (the camera's 2D joints on its own clock) and ``camera_start_s``.
     """
-    from gaitscope.sim import walkway as ww
-
     rng = np.random.default_rng(seed)
     trial = _subject_trial(rng, pattern, duration_s=3.5, rate_hz=100.0, start_xy=(0.0, 0.0))
     walkway = ww.Walkway(centre_m=(2.2, 0.0))
@@ -212,10 +212,6 @@ def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0
                                          body_mass_kg=trial.subject.mass_kg, rng=rng)
     camera = ww.walkway_camera(walkway)
     corners = ww.frame_corner_pixels(camera, walkway)
-    from gaitscope.data import Motion
-    from gaitscope.sim.cameras import smooth_at
-    from gaitscope.sim.detector import detect_keypoints
-
     m = trial.motion
     t = camera_start_s + np.arange(int((m.times_s[-1] - camera_start_s) * camera_fps)
                                    ) / camera_fps
@@ -242,8 +238,6 @@ def make_scene(name: str, **options: Any) -> Scene:
 
 
 def _npz(path: Path, **arrays: np.ndarray) -> None:
-    from gaitscope.io.files import atomic_path
-
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays)
@@ -252,10 +246,6 @@ def _npz(path: Path, **arrays: np.ndarray) -> None:
 def _write_poses(path: Path, R: np.ndarray, t: np.ndarray) -> None:
     """World → camera poses as TUM ``groundtruth.txt`` rows (camera → world:
     ``index tx ty tz qx qy qz qw``)."""
-    from scipy.spatial.transform import Rotation
-
-    from gaitscope.io.files import atomic_path
-
     R_cw = np.swapaxes(R, 1, 2)
     c = -np.einsum("fij,fj->fi", R_cw, t)
     q = Rotation.from_matrix(R_cw).as_quat()
@@ -265,129 +255,176 @@ def _write_poses(path: Path, R: np.ndarray, t: np.ndarray) -> None:
         tmp.write_text("\n".join(rows) + "\n")
 
 
-def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write a scene's truth and renderings into ``out_dir``; returns the files written."""
-    import cv2
+def _put(path: Path, obj: Any) -> list[Path]:
+    """Write ``obj`` in the format its file name says (:func:`gaitscope.io.write`)."""
+    io.write(path, obj)
+    return [path]
 
-    from gaitscope import io
-    from gaitscope.data import CameraRig
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files: list[Path] = []
+# -- one writer per sensor: (out_dir, sensors) -> the files and folders written ----------
+def _write_rig(out: Path, s: dict[str, Any]) -> list[Path]:
+    return _put(out / "calibration.toml", s["rig"])
 
-    def put(name: str, obj: Any) -> None:
-        io.write(out / name, obj)
-        files.append(out / name)
 
-    put("truth.c3d", scene.trial)
-    put("truth.trc", scene.trial.motion)
-    put("truth_angles.mot", scene.trial.angles)
-    s = scene.sensors
-    if "rig" in s:
-        put("calibration.toml", s["rig"])
-    from gaitscope.io.tracks import write_tracks
+def _write_markers(out: Path, s: dict[str, Any]) -> list[Path]:
+    view = s["markers"]
+    write_tracks(out / "markers.npz", view.keypoints, truth_xy=view.truth_xy,
+                 times_s=view.times_s, offsets_s=view.offsets_s)
+    return [out / "markers.npz"]
 
-    if "markers" in s:
-        view = s["markers"]
-        write_tracks(out / "markers.npz", view.keypoints, truth_xy=view.truth_xy,
-                     times_s=view.times_s, offsets_s=view.offsets_s)
-        files.append(out / "markers.npz")
-    if "drop" in s:
-        d = s["drop"]
-        write_tracks(out / "drop.npz", d.keypoints, truth_xy=d.truth_xy,
-                     offsets_s=d.offsets_s, release_s=np.array(d.release_s))
-        files.append(out / "drop.npz")
-    if "rod" in s:
-        r = s["rod"]
-        _npz(out / "rod.npz", points_m=r.points_m, xy=r.xy, truth_xy=r.truth_xy)
-        files.append(out / "rod.npz")
-    if "marker_images" in s:
-        images, truth = s["marker_images"]
-        folder = out / "marker_images"
-        from gaitscope.io.video import write_image_sequence
 
-        write_image_sequence(folder, images)
-        _npz(out / "marker_images_truth.npz", truth_xy=truth)
-        files += [folder, out / "marker_images_truth.npz"]
-    if "checkerboard" in s:
-        for name, views in s["checkerboard"].items():
-            folder = out / "calibration" / "intrinsic" / name
-            folder.mkdir(parents=True, exist_ok=True)
-            for k, view in enumerate(views):
-                cv2.imwrite(str(folder / f"{k:03d}.png"), view.image)
-            _npz(folder / "truth.npz", corners_px=np.stack([v.corners_px for v in views]),
-                 R=np.stack([v.R for v in views]), t=np.stack([v.t for v in views]))
-            files.append(folder)
-    if "extrinsic" in s:
-        rig = s["rig"]
-        for c, cam in enumerate(rig):
-            folder = out / "calibration" / "extrinsic" / cam.name
-            folder.mkdir(parents=True, exist_ok=True)
-            for k, view in enumerate(s["extrinsic"]):
-                if view.images[c] is not None:
-                    cv2.imwrite(str(folder / f"{k:03d}.png"), view.images[c])
-            files.append(folder)
-        _npz(out / "calibration" / "extrinsic" / "truth.npz",
-             corners_px=np.stack([v.corners_px for v in s["extrinsic"]]),
-             R_w=np.stack([v.R_w for v in s["extrinsic"]]),
-             t_w=np.stack([v.t_w for v in s["extrinsic"]]))
-    if "rod" in s and s["rod"].images is not None:
-        folder = out / "calibration" / "rod"
+def _write_drop(out: Path, s: dict[str, Any]) -> list[Path]:
+    d = s["drop"]
+    write_tracks(out / "drop.npz", d.keypoints, truth_xy=d.truth_xy,
+                 offsets_s=d.offsets_s, release_s=np.array(d.release_s))
+    return [out / "drop.npz"]
+
+
+def _write_rod(out: Path, s: dict[str, Any]) -> list[Path]:
+    r = s["rod"]
+    _npz(out / "rod.npz", points_m=r.points_m, xy=r.xy, truth_xy=r.truth_xy)
+    return [out / "rod.npz"]
+
+
+def _write_marker_images(out: Path, s: dict[str, Any]) -> list[Path]:
+    images, truth = s["marker_images"]
+    folder = out / "marker_images"
+    write_image_sequence(folder, images)
+    _npz(out / "marker_images_truth.npz", truth_xy=truth)
+    return [folder, out / "marker_images_truth.npz"]
+
+
+def _write_checkerboards(out: Path, s: dict[str, Any]) -> list[Path]:
+    files = []
+    for name, views in s["checkerboard"].items():
+        folder = out / "calibration" / "intrinsic" / name
         folder.mkdir(parents=True, exist_ok=True)
-        for cam, image in zip(s["rig"], s["rod"].images, strict=True):
-            cv2.imwrite(str(folder / f"{cam.name}.png"), image)
+        for k, view in enumerate(views):
+            cv2.imwrite(str(folder / f"{k:03d}.png"), view.image)
+        _npz(folder / "truth.npz", corners_px=np.stack([v.corners_px for v in views]),
+             R=np.stack([v.R for v in views]), t=np.stack([v.t for v in views]))
         files.append(folder)
-    if "rgbd" in s:
-        seq = s["rgbd"]
-        from gaitscope.io.depth import write_depth_png
-
-        (out / "rgb").mkdir(exist_ok=True)
-        (out / "depth").mkdir(exist_ok=True)
-        for k in range(len(seq.color)):
-            cv2.imwrite(str(out / "rgb" / f"{k:06d}.png"), seq.color[k])
-            write_depth_png(out / "depth" / f"{k:06d}.png", seq.depth_m[k])
-        _npz(out / "rgbd_truth.npz", R_world_to_camera=seq.path.R, t_world_to_camera=seq.path.t,
-             depth_true_m=seq.depth_true_m, body_mask=seq.body_mask,
-             joints_camera_m=seq.joints.positions, joint_names=np.array(seq.joints.names),
-             K=seq.camera.K)
-        files += [out / "rgb", out / "depth", out / "rgbd_truth.npz"]
-        put("camera.toml", CameraRig((seq.camera.camera((np.eye(3), np.zeros(3))),)))
-        io.write(out / "keypoints", s["keypoints"])
-        files.append(out / "keypoints")
-        if "survey" in s:
-            color, depth, R, t = s["survey"]
-            folder = out / "map_frames"
-            (folder / "rgb").mkdir(parents=True, exist_ok=True)
-            (folder / "depth").mkdir(exist_ok=True)
-            for k in range(len(color)):
-                cv2.imwrite(str(folder / "rgb" / f"{k:06d}.png"), color[k])
-                write_depth_png(folder / "depth" / f"{k:06d}.png", depth[k])
-            _write_poses(folder / "poses.txt", R, t)
-            files.append(folder)
-    if "pressure" in s:
-        put("pressure.asf", s["pressure"])
-    if "camera" in s and "rgbd" not in s:
-        put("camera.toml", CameraRig((s["camera"],)))
-    if "corners" in s:
-        corners = np.asarray(s["corners"], dtype=float)
-        text = json.dumps({name: corners[i].tolist() for i, name in enumerate("abcd")}, indent=1)
-        from gaitscope.io.files import atomic_path
-
-        with atomic_path(out / "frame_corners.json") as tmp:
-            tmp.write_text(text)
-        files.append(out / "frame_corners.json")
-    if "pressure" in s and "keypoints" in s:
-        io.write(out / "keypoints", s["keypoints"])
-        files.append(out / "keypoints")
-    if "pressure_truth" in s:
-        truth = s["pressure_truth"]
-        _npz(out / "pressure_truth.npz", times_s=truth.times_s, force_n=truth.force_n,
-             camera_start_s=s.get("camera_start_s", np.nan),
-             cop_m=truth.cop_m, equal_load_s=truth.equal_load_s,
-             m_points_m=np.array([st.m_m for st in truth.steps]),
-             heel_points_m=np.array([st.heel_m for st in truth.steps]),
-             step_sides=np.array([st.side for st in truth.steps]))
-        files.append(out / "pressure_truth.npz")
     return files
 
+
+def _write_extrinsic(out: Path, s: dict[str, Any]) -> list[Path]:
+    files = []
+    for c, cam in enumerate(s["rig"]):
+        folder = out / "calibration" / "extrinsic" / cam.name
+        folder.mkdir(parents=True, exist_ok=True)
+        for k, view in enumerate(s["extrinsic"]):
+            if view.images[c] is not None:
+                cv2.imwrite(str(folder / f"{k:03d}.png"), view.images[c])
+        files.append(folder)
+    _npz(out / "calibration" / "extrinsic" / "truth.npz",
+         corners_px=np.stack([v.corners_px for v in s["extrinsic"]]),
+         R_w=np.stack([v.R_w for v in s["extrinsic"]]),
+         t_w=np.stack([v.t_w for v in s["extrinsic"]]))
+    return files
+
+
+def _write_rod_images(out: Path, s: dict[str, Any]) -> list[Path]:
+    if s["rod"].images is None:
+        return []
+    folder = out / "calibration" / "rod"
+    folder.mkdir(parents=True, exist_ok=True)
+    for cam, image in zip(s["rig"], s["rod"].images, strict=True):
+        cv2.imwrite(str(folder / f"{cam.name}.png"), image)
+    return [folder]
+
+
+def _write_rgbd(out: Path, s: dict[str, Any]) -> list[Path]:
+    seq = s["rgbd"]
+    (out / "rgb").mkdir(exist_ok=True)
+    (out / "depth").mkdir(exist_ok=True)
+    for k in range(len(seq.color)):
+        cv2.imwrite(str(out / "rgb" / f"{k:06d}.png"), seq.color[k])
+        write_depth_png(out / "depth" / f"{k:06d}.png", seq.depth_m[k])
+    _npz(out / "rgbd_truth.npz", R_world_to_camera=seq.path.R, t_world_to_camera=seq.path.t,
+         depth_true_m=seq.depth_true_m, body_mask=seq.body_mask,
+         joints_camera_m=seq.joints.positions, joint_names=np.array(seq.joints.names),
+         K=seq.camera.K)
+    files = [out / "rgb", out / "depth", out / "rgbd_truth.npz"]
+    files += _put(out / "camera.toml", CameraRig((seq.camera.camera((np.eye(3), np.zeros(3))),)))
+    files += _put(out / "keypoints", s["keypoints"])
+    if "survey" in s:
+        files += _write_survey(out / "map_frames", s["survey"])
+    return files
+
+
+def _write_survey(folder: Path, survey: tuple[np.ndarray, ...]) -> list[Path]:
+    """The empty room's frames and their poses (what the room's map is built from)."""
+    color, depth, R, t = survey
+    (folder / "rgb").mkdir(parents=True, exist_ok=True)
+    (folder / "depth").mkdir(exist_ok=True)
+    for k in range(len(color)):
+        cv2.imwrite(str(folder / "rgb" / f"{k:06d}.png"), color[k])
+        write_depth_png(folder / "depth" / f"{k:06d}.png", depth[k])
+    _write_poses(folder / "poses.txt", R, t)
+    return [folder]
+
+
+def _write_pressure(out: Path, s: dict[str, Any]) -> list[Path]:
+    return _put(out / "pressure.asf", s["pressure"])
+
+
+def _write_camera(out: Path, s: dict[str, Any]) -> list[Path]:
+    if "rgbd" in s:                      # the RGB-D writer writes its own camera
+        return []
+    return _put(out / "camera.toml", CameraRig((s["camera"],)))
+
+
+def _write_corners(out: Path, s: dict[str, Any]) -> list[Path]:
+    corners = np.asarray(s["corners"], dtype=float)
+    text = json.dumps({name: corners[i].tolist() for i, name in enumerate("abcd")}, indent=1)
+    with atomic_path(out / "frame_corners.json") as tmp:
+        tmp.write_text(text)
+    return [out / "frame_corners.json"]
+
+
+def _write_walkway_keypoints(out: Path, s: dict[str, Any]) -> list[Path]:
+    if "keypoints" not in s:
+        return []
+    return _put(out / "keypoints", s["keypoints"])
+
+
+def _write_pressure_truth(out: Path, s: dict[str, Any]) -> list[Path]:
+    truth = s["pressure_truth"]
+    _npz(out / "pressure_truth.npz", times_s=truth.times_s, force_n=truth.force_n,
+         camera_start_s=s.get("camera_start_s", np.nan),
+         cop_m=truth.cop_m, equal_load_s=truth.equal_load_s,
+         m_points_m=np.array([st.m_m for st in truth.steps]),
+         heel_points_m=np.array([st.heel_m for st in truth.steps]),
+         step_sides=np.array([st.side for st in truth.steps]))
+    return [out / "pressure_truth.npz"]
+
+
+_SENSOR_WRITERS: tuple[tuple[str, Callable[[Path, dict[str, Any]], list[Path]]], ...] = (
+    ("rig", _write_rig), ("markers", _write_markers), ("drop", _write_drop),
+    ("rod", _write_rod), ("marker_images", _write_marker_images),
+    ("checkerboard", _write_checkerboards), ("extrinsic", _write_extrinsic),
+    ("rod", _write_rod_images), ("rgbd", _write_rgbd), ("pressure", _write_pressure),
+    ("camera", _write_camera), ("corners", _write_corners),
+    ("pressure", _write_walkway_keypoints), ("pressure_truth", _write_pressure_truth),
+)
+"""``(sensor, writer)`` in writing order: a writer runs when its sensor is in
+``Scene.sensors``, and returns the files and folders it wrote."""
+
+
+def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write a scene's truth and renderings into ``out_dir``; returns the files written.
+
+    The truth goes to ``truth.c3d``, ``truth.trc`` and ``truth_angles.mot``; then each
+    sensor of ``scene.sensors`` is written by its writer, in a fixed order (calibration
+    TOML, tracks and truth NPZ, PNG images, 16-bit depth PNG, pressure ASCII, OpenPose
+    JSON keypoints).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = _put(out / "truth.c3d", scene.trial)
+    files += _put(out / "truth.trc", scene.trial.motion)
+    files += _put(out / "truth_angles.mot", scene.trial.angles)
+    for sensor, writer in _SENSOR_WRITERS:
+        if sensor in scene.sensors:
+            files += writer(out, scene.sensors)
+    return files
