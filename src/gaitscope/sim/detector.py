@@ -221,6 +221,121 @@ def _person_scale_px(motion: Motion, cam: Camera, height_m: float) -> np.ndarray
         return np.where(n > 0, cam.K[1, 1] * height_m / np.where(n > 0, zbar, 1.0), np.nan)
 
 
+@dataclass(frozen=True)
+class _Corruption:
+    """The checked corruption parameters of :func:`detect_keypoints`.
+
+    As its arguments, except ``phi`` (the AR(1) correlation from one frame to the next)
+    and the burst lengths in frames.
+    """
+
+    noise_frac: float
+    noise_px: float | None
+    phi: float
+    occluded_noise_gain: float
+    base_confidence: float
+    occluded_confidence: float
+    confidence_sd: float
+    centre_falloff: float
+    edge_margin_px: float
+    dropout_fraction: float
+    dropout_frames: float
+    swap_fraction: float
+    swap_frames: float
+    min_confidence: float
+    height_m: float
+    skin_m: float
+
+
+def _corruption(rate_hz: float, *, noise_frac: float, noise_px: float | None,
+                jitter_tau_s: float, occluded_noise_gain: float, base_confidence: float,
+                occluded_confidence: float, confidence_sd: float, centre_falloff: float,
+                edge_margin_px: float, dropout_fraction: float, dropout_duration_s: float,
+                swap_fraction: float, swap_duration_s: float, min_confidence: float,
+                height_m: float, skin_m: float) -> _Corruption:
+    """Check :func:`detect_keypoints`' parameters (in its order) for a motion at ``rate_hz``."""
+    noise_frac = _check(noise_frac, "noise_frac", 0.0)
+    if noise_px is not None:
+        noise_px = _check(noise_px, "noise_px", 0.0)
+    jitter_tau_s = _check(jitter_tau_s, "jitter_tau_s", 0.0)
+    occluded_noise_gain = _check(occluded_noise_gain, "occluded_noise_gain", 0.0)
+    base_confidence = _check(base_confidence, "base_confidence", 0.0, 1.0)
+    occluded_confidence = _check(occluded_confidence, "occluded_confidence", 0.0, 1.0)
+    confidence_sd = _check(confidence_sd, "confidence_sd", 0.0)
+    centre_falloff = _check(centre_falloff, "centre_falloff", 0.0, 1.0)
+    edge_margin_px = _check(edge_margin_px, "edge_margin_px", 0.0)
+    dropout_fraction = _check(dropout_fraction, "dropout_fraction", 0.0, 1.0, hi_open=True)
+    swap_fraction = _check(swap_fraction, "swap_fraction", 0.0, 1.0, hi_open=True)
+    dropout_frames = _check(dropout_duration_s, "dropout_duration_s", 0.0) * rate_hz
+    swap_frames = _check(swap_duration_s, "swap_duration_s", 0.0) * rate_hz
+    min_confidence = _check(min_confidence, "min_confidence", 0.0, 1.0)
+    height_m = _check(height_m, "height_m", 0.0)
+    skin_m = _check(skin_m, "skin_m", 0.0)
+    phi = math.exp(-1.0 / (rate_hz * jitter_tau_s)) if jitter_tau_s > 0 else 0.0
+    return _Corruption(noise_frac, noise_px, phi, occluded_noise_gain, base_confidence,
+                       occluded_confidence, confidence_sd, centre_falloff, edge_margin_px,
+                       dropout_fraction, dropout_frames, swap_fraction, swap_frames,
+                       min_confidence, height_m, skin_m)
+
+
+def _inside(xy: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Whether pixels ``(C, F, P, 2)`` fall inside their camera's image ``sizes (C, 1, 1, 2)``."""
+    with np.errstate(invalid="ignore"):
+        return ((xy >= -0.5) & (xy < sizes - 0.5)).all(axis=-1)
+
+
+def _noisy_xy(true_xy: np.ndarray, occ: np.ndarray, scale: np.ndarray,
+              names: Sequence[str], white_xy: np.ndarray, c: _Corruption
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Detections with AR(1) jitter ``(C, F, P, 2)`` and the per-axis SD ``(C, F, P)``.
+
+    The SD scales with the person's image height ``scale (C, F)`` (or is ``noise_px``),
+    by :data:`NOISE_FACTORS`, and by ``occluded_noise_gain`` where ``occ`` hides a joint.
+    """
+    n_c, n_f, n_p = occ.shape
+    factor = np.array([NOISE_FACTORS.get(_base(n), 1.0) for n in names])
+    if c.noise_px is None:
+        sd = c.noise_frac * factor[None, None, :] * scale[..., None]
+    else:
+        sd = np.broadcast_to(c.noise_px * factor, (n_c, n_f, n_p)).copy()
+    sd = np.where(occ, sd * c.occluded_noise_gain, sd)
+    xy = true_xy + np.where(sd > 0, sd, 0.0)[..., None] * _ar1(white_xy, c.phi)
+    return xy, sd
+
+
+def _confidence(true_xy: np.ndarray, sizes: np.ndarray, occ: np.ndarray,
+                white_conf: np.ndarray, c: _Corruption) -> np.ndarray:
+    """Confidences ``(C, F, P)`` in [0, 1]: body occlusion, distance from the image
+    centre, closeness to the border, plus AR(1) noise."""
+    centre = (sizes - 1.0) / 2.0
+    with np.errstate(invalid="ignore"):
+        rho2 = (((true_xy - centre) / centre) ** 2).sum(axis=-1) / 2.0
+        edge_px = np.minimum(true_xy + 0.5, sizes - 0.5 - true_xy).min(axis=-1)
+        edge = (np.clip(edge_px / c.edge_margin_px, 0.0, 1.0) if c.edge_margin_px > 0
+                else np.ones_like(edge_px))
+    conf = (c.base_confidence * np.where(occ, c.occluded_confidence, 1.0)
+            * (1.0 - c.centre_falloff * np.clip(rho2, 0.0, 1.0)) * edge)
+    return np.clip(conf + c.confidence_sd * _ar1(white_conf, c.phi), 0.0, 1.0)
+
+
+def _swap_limbs(xy: np.ndarray, conf: np.ndarray, seen: np.ndarray, true_xy: np.ndarray,
+                chains: list[list[tuple[int, int]]], u_swap: np.ndarray, c: _Corruption
+                ) -> np.ndarray:
+    """Swap the left/right slots of whole limb ``chains`` during bursts, in place in
+    ``xy``, ``conf`` and ``seen``; returns which slots were swapped ``(C, F, P)``."""
+    n_f = u_swap.shape[-1]
+    swapped = np.zeros(conf.shape, dtype=bool)
+    on = _bursts(u_swap.reshape(-1, n_f), c.swap_fraction, c.swap_frames).reshape(u_swap.shape)
+    have = np.isfinite(true_xy).all(axis=-1)
+    for k, pairs in enumerate(chains):
+        for il, ir in pairs:
+            m = on[:, k, :] & (have[..., il] | have[..., ir])                 # (C, F)
+            for arr in (xy, conf, seen):
+                arr[m, il], arr[m, ir] = arr[m, ir], arr[m, il].copy()
+            swapped[m, il] = swapped[m, ir] = True
+    return swapped
+
+
 def detect_keypoints(
     motion: Motion,
     rig_or_camera: Camera | CameraRig | Sequence[Camera],
@@ -320,23 +435,14 @@ def detect_keypoints(
     cameras = _cameras(rig_or_camera)
     if not cameras:
         raise InvalidInput("no cameras given", source=_SOURCE, field="rig_or_camera")
-    noise_frac = _check(noise_frac, "noise_frac", 0.0)
-    if noise_px is not None:
-        noise_px = _check(noise_px, "noise_px", 0.0)
-    jitter_tau_s = _check(jitter_tau_s, "jitter_tau_s", 0.0)
-    occluded_noise_gain = _check(occluded_noise_gain, "occluded_noise_gain", 0.0)
-    base_confidence = _check(base_confidence, "base_confidence", 0.0, 1.0)
-    occluded_confidence = _check(occluded_confidence, "occluded_confidence", 0.0, 1.0)
-    confidence_sd = _check(confidence_sd, "confidence_sd", 0.0)
-    centre_falloff = _check(centre_falloff, "centre_falloff", 0.0, 1.0)
-    edge_margin_px = _check(edge_margin_px, "edge_margin_px", 0.0)
-    dropout_fraction = _check(dropout_fraction, "dropout_fraction", 0.0, 1.0, hi_open=True)
-    swap_fraction = _check(swap_fraction, "swap_fraction", 0.0, 1.0, hi_open=True)
-    dropout_frames = _check(dropout_duration_s, "dropout_duration_s", 0.0) * motion.rate_hz
-    swap_frames = _check(swap_duration_s, "swap_duration_s", 0.0) * motion.rate_hz
-    min_confidence = _check(min_confidence, "min_confidence", 0.0, 1.0)
-    height_m = _check(height_m, "height_m", 0.0)
-    skin_m = _check(skin_m, "skin_m", 0.0)
+    c = _corruption(motion.rate_hz, noise_frac=noise_frac, noise_px=noise_px,
+                    jitter_tau_s=jitter_tau_s, occluded_noise_gain=occluded_noise_gain,
+                    base_confidence=base_confidence, occluded_confidence=occluded_confidence,
+                    confidence_sd=confidence_sd, centre_falloff=centre_falloff,
+                    edge_margin_px=edge_margin_px, dropout_fraction=dropout_fraction,
+                    dropout_duration_s=dropout_duration_s, swap_fraction=swap_fraction,
+                    swap_duration_s=swap_duration_s, min_confidence=min_confidence,
+                    height_m=height_m, skin_m=skin_m)
 
     names = keypoint_names(model)
     idx = np.array([motion.index(n) if n in motion else -1 for n in names])
@@ -354,52 +460,20 @@ def detect_keypoints(
 
     true_xy = np.stack([cam.project(pts) for cam in cameras])              # (C, F, P, 2)
     sizes = np.array([cam.size for cam in cameras], dtype=float)[:, None, None, :]
-
-    def inside(xy: np.ndarray) -> np.ndarray:
-        with np.errstate(invalid="ignore"):
-            return ((xy >= -0.5) & (xy < sizes - 0.5)).all(axis=-1)
-
-    visible = inside(true_xy)
-    occ = _occlusion(motion, pts, cameras, height_m, skin_m)
-    scale = np.stack([_person_scale_px(motion, cam, height_m) for cam in cameras])  # (C, F)
-
-    factor = np.array([NOISE_FACTORS.get(_base(n), 1.0) for n in names])
-    if noise_px is None:
-        sd = noise_frac * factor[None, None, :] * scale[..., None]
-    else:
-        sd = np.broadcast_to(noise_px * factor, (n_c, n_f, n_p)).copy()
-    sd = np.where(occ, sd * occluded_noise_gain, sd)
-    phi = math.exp(-1.0 / (motion.rate_hz * jitter_tau_s)) if jitter_tau_s > 0 else 0.0
-    xy = true_xy + np.where(sd > 0, sd, 0.0)[..., None] * _ar1(white_xy, phi)
-
-    # confidence: body occlusion, distance from the centre, closeness to the border
-    centre = (sizes - 1.0) / 2.0
-    with np.errstate(invalid="ignore"):
-        rho2 = (((true_xy - centre) / centre) ** 2).sum(axis=-1) / 2.0
-        edge_px = np.minimum(true_xy + 0.5, sizes - 0.5 - true_xy).min(axis=-1)
-        edge = (np.clip(edge_px / edge_margin_px, 0.0, 1.0) if edge_margin_px > 0
-                else np.ones_like(edge_px))
-    conf = (base_confidence * np.where(occ, occluded_confidence, 1.0)
-            * (1.0 - centre_falloff * np.clip(rho2, 0.0, 1.0)) * edge)
-    conf = np.clip(conf + confidence_sd * _ar1(white_conf, phi), 0.0, 1.0)
-
+    visible = _inside(true_xy, sizes)
+    occ = _occlusion(motion, pts, cameras, c.height_m, c.skin_m)
+    scale = np.stack([_person_scale_px(motion, cam, c.height_m) for cam in cameras])  # (C, F)
+    xy, sd = _noisy_xy(true_xy, occ, scale, names, white_xy, c)
+    conf = _confidence(true_xy, sizes, occ, white_conf, c)
     # left/right swaps of whole limb chains: a slot carries the other side's detection
     seen = visible.copy()
-    swapped = np.zeros((n_c, n_f, n_p), dtype=bool)
-    on = _bursts(u_swap.reshape(-1, n_f), swap_fraction, swap_frames).reshape(u_swap.shape)
-    have = np.isfinite(true_xy).all(axis=-1)
-    for k, pairs in enumerate(chains):
-        for il, ir in pairs:
-            m = on[:, k, :] & (have[..., il] | have[..., ir])                 # (C, F)
-            for arr in (xy, conf, seen):
-                arr[m, il], arr[m, ir] = arr[m, ir], arr[m, il].copy()
-            swapped[m, il] = swapped[m, ir] = True
+    swapped = _swap_limbs(xy, conf, seen, true_xy, chains, u_swap, c)
 
     # a detection needs its joint in view and lands inside the image, unless it drops out
-    burst = _bursts(u_drop.reshape(-1, n_f), dropout_fraction, dropout_frames)
+    burst = _bursts(u_drop.reshape(-1, n_f), c.dropout_fraction, c.dropout_frames)
     burst = burst.reshape(n_c, n_p, n_f).transpose(0, 2, 1)
-    found = seen & inside(xy)
-    dropped = found & (burst | (conf < min_confidence))
+    found = seen & _inside(xy, sizes)
+    dropped = found & (burst | (conf < c.min_confidence))
     keep = found & ~dropped
     kp = Keypoints2D(np.where(keep[..., None], xy, np.nan), np.where(keep, conf, np.nan),
                      names, motion.rate_hz, tuple(cam.name for cam in cameras), motion.t0_s)
