@@ -218,6 +218,35 @@ class WalkwaySkeleton:
         WalkwaySkeleton
             ``self``, with ``joints_``, ``bone_lengths_m_`` and ``plane_depths_m_``.
         """
+        p, kp, m, slopes_in = self._inputs(keypoints, m_points, thigh_slopes, upper_arm_slopes)
+        n = kp.shape[0]
+        # point-major 1-D arrays over frames: ~4x faster than strided (frames, 12) ops
+        x, y = np.ascontiguousarray(kp[..., 0].T), np.ascontiguousarray(kp[..., 1].T)
+        z5 = (m[:, 0, 2] + m[:, 1, 2]) / 2                       # eq. (7)
+        out = np.empty((len(JOINTS_3D), 3, n))
+        depths = np.empty((5, n))
+        depths[4] = z5
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # lower limb (eqs. 8-13), then the upper limb by the same algorithm (§2.2)
+            for dist, mid, prox, dname, col in ((10, 8, 6, "thigh_slopes", 2),
+                                                (4, 2, 0, "upper_arm_slopes", 0)):
+                depths[col], depths[col + 1] = self._limb(x, y, z5, p, (dist, mid, prox),
+                                                          slopes_in.get(dname), out)
+        out[12] = (out[0] + out[1]) / 2
+        out[13] = (out[6] + out[7]) / 2
+        self.joints_ = out.transpose(2, 0, 1)
+        self.plane_depths_m_ = depths.T
+        self.bone_lengths_m_ = {}
+        for bone, (j, k) in BONES.items():
+            dv = out[_IX[j]] - out[_IX[k]]
+            self.bone_lengths_m_[bone] = np.sqrt(dv[0] ** 2 + dv[1] ** 2 + dv[2] ** 2)
+        return self
+
+    def _inputs(self, keypoints: np.ndarray, m_points: np.ndarray,
+                thigh_slopes: np.ndarray | None, upper_arm_slopes: np.ndarray | None
+                ) -> tuple[float, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """The checked focal length, keypoints ``(frames, 12, 2)``, M points
+        ``(frames, 2, 3)`` and given slopes (name → ``(2, frames)``)."""
         p = float(self.focal_m) if np.isscalar(self.focal_m) else np.nan
         if not (np.isfinite(p) and p > 0):
             raise InvalidInput(f"must be finite and > 0, got {self.focal_m!r}", source=_SRC,
@@ -248,56 +277,65 @@ class WalkwaySkeleton:
                     raise InvalidInput(f"expected ({n}, 2), got {k.shape}", source=_SRC,
                                        field=name)
                 slopes_in[name] = np.ascontiguousarray(k.T)
-        # point-major 1-D arrays over frames: ~4x faster than strided (frames, 12) ops
-        x, y = np.ascontiguousarray(kp[..., 0].T), np.ascontiguousarray(kp[..., 1].T)
-        z5 = (m[:, 0, 2] + m[:, 1, 2]) / 2                       # eq. (7)
-        out = np.empty((len(JOINTS_3D), 3, n))
-        depths = np.empty((5, n))
-        depths[4] = z5
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # lower limb (eqs. 8-13), then the upper limb by the same algorithm (§2.2)
-            for dist, mid, prox, dname, col in ((10, 8, 6, "thigh_slopes", 2),
-                                                (4, 2, 0, "upper_arm_slopes", 0)):
-                l_r = np.sqrt((x[dist] - x[mid]) ** 2 + (y[dist] - y[mid]) ** 2)
-                l_l = np.sqrt((x[dist + 1] - x[mid + 1]) ** 2 + (y[dist + 1] - y[mid + 1]) ** 2)
-                c = 2 * z5 / (l_r + l_l)
-                z = (c * l_l, c * l_r)                           # eqs. (8-9)
-                depths[col], depths[col + 1] = z
-                if self.proximal == "keypoints":
-                    hx, hy = (x[prox], x[prox + 1]), (y[prox], y[prox + 1])
-                else:                                            # eqs. (10-12)
-                    ux, uy = [], []
-                    for s in (0, 1):
-                        if dname in slopes_in:
-                            dx, dy = np.ones(n), slopes_in[dname][s]
-                        else:
-                            dx, dy = x[prox + s] - x[mid + s], y[prox + s] - y[mid + s]
-                        w = np.where(dy > 0, -1.0, 1.0) / np.sqrt(dx * dx + dy * dy)
-                        ux.append(dx * w)
-                        uy.append(dy * w)
-                    lam = z[0] / z[1]
-                    a = (lam * y[mid] - y[mid + 1]) / (lam * (uy[1] - uy[0]))
-                    a[~(a > 0)] = np.nan
-                    b = lam * a
-                    hx = (x[mid] + a * ux[0], x[mid + 1] + b * ux[1])
-                    hy = (y[mid] + a * uy[0], y[mid + 1] + b * uy[1])
-                for s in (0, 1):                                 # eq. (3)
-                    g = z[s] / p
-                    for j, (jx, jy) in ((dist, (x[dist + s], y[dist + s])),
-                                        (mid, (x[mid + s], y[mid + s])),
-                                        (prox, (hx[s], hy[s]))):
-                        out[j + s, 0] = jx * g
-                        out[j + s, 1] = jy * g
-                        out[j + s, 2] = z[s]
-        out[12] = (out[0] + out[1]) / 2
-        out[13] = (out[6] + out[7]) / 2
-        self.joints_ = out.transpose(2, 0, 1)
-        self.plane_depths_m_ = depths.T
-        self.bone_lengths_m_ = {}
-        for bone, (j, k) in BONES.items():
-            dv = out[_IX[j]] - out[_IX[k]]
-            self.bone_lengths_m_[bone] = np.sqrt(dv[0] ** 2 + dv[1] ** 2 + dv[2] ** 2)
-        return self
+        return p, kp, m, slopes_in
+
+    def _limb(self, x: np.ndarray, y: np.ndarray, z5: np.ndarray, p: float,
+              joints: tuple[int, int, int], slopes: np.ndarray | None, out: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """One limb pair (legs or arms) of every frame: its planes' depths (eqs. 8–9) and,
+        written into ``out (14, 3, frames)``, its joints (eq. 3).
+
+        ``x, y`` are ``(12, frames)`` image points; ``joints`` the :data:`JOINTS_2D` rows
+        of the right distal, middle and proximal joints (the left ones follow each);
+        ``slopes (2, frames)`` the given proximal segments' slopes, or ``None``.
+        Returns the right and left planes' depths ``(frames,)``.
+        """
+        dist, mid, prox = joints
+        l_r = np.sqrt((x[dist] - x[mid]) ** 2 + (y[dist] - y[mid]) ** 2)
+        l_l = np.sqrt((x[dist + 1] - x[mid + 1]) ** 2 + (y[dist + 1] - y[mid + 1]) ** 2)
+        c = 2 * z5 / (l_r + l_l)
+        z = (c * l_l, c * l_r)                                   # eqs. (8-9)
+        if self.proximal == "keypoints":
+            hx, hy = (x[prox], x[prox + 1]), (y[prox], y[prox + 1])
+        else:
+            hx, hy = _proximal_paper(x, y, mid, prox, z, slopes)
+        for s in (0, 1):                                         # eq. (3)
+            g = z[s] / p
+            for j, (jx, jy) in ((dist, (x[dist + s], y[dist + s])),
+                                (mid, (x[mid + s], y[mid + s])),
+                                (prox, (hx[s], hy[s]))):
+                out[j + s, 0] = jx * g
+                out[j + s, 1] = jy * g
+                out[j + s, 2] = z[s]
+        return z
+
+
+def _proximal_paper(x: np.ndarray, y: np.ndarray, mid: int, prox: int,
+                    z: tuple[np.ndarray, np.ndarray], slopes: np.ndarray | None
+                    ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """Image points ``(x', y')`` of the right and left proximal joints, eqs. (10–12).
+
+    The frame-major form of :func:`hidden_joints` used by :meth:`WalkwaySkeleton.solve`:
+    from the middle joints, along the segments' upward unit directions (the given
+    ``slopes (2, frames)``, else the proximal keypoints' directions), at distances ``a``
+    and ``λa`` (``λ = z_R / z_L``, eq. 13) that put both joints at one height; NaN where
+    ``a`` is not positive.  ``x, y`` are ``(12, frames)``, ``z`` the two planes' depths.
+    """
+    ux, uy = [], []
+    for s in (0, 1):
+        if slopes is not None:
+            dx, dy = np.ones(x.shape[1]), slopes[s]
+        else:
+            dx, dy = x[prox + s] - x[mid + s], y[prox + s] - y[mid + s]
+        w = np.where(dy > 0, -1.0, 1.0) / np.sqrt(dx * dx + dy * dy)
+        ux.append(dx * w)
+        uy.append(dy * w)
+    lam = z[0] / z[1]
+    a = (lam * y[mid] - y[mid + 1]) / (lam * (uy[1] - uy[0]))
+    a[~(a > 0)] = np.nan
+    b = lam * a
+    return ((x[mid] + a * ux[0], x[mid + 1] + b * ux[1]),
+            (y[mid] + a * uy[0], y[mid + 1] + b * uy[1]))
 
 
 def equal_proportion_model(template: np.ndarray, bone_lengths_m: Mapping[str, float]
