@@ -149,31 +149,9 @@ def fit_floor(
     InvalidInput
         If ``points`` is not ``(..., 3)`` or a parameter is out of range.
     """
-    owner = "fit_floor"
-    p = np.asarray(points, dtype=float)
-    if p.ndim < 1 or p.shape[-1] != 3:
-        raise InvalidInput(f"expected shape (n, 3), got {p.shape}", source=owner,
-                           field="points")
-    p = p.reshape(-1, 3)
-    p = p[np.isfinite(p).all(axis=1)]
-    if not threshold_m > 0:
-        raise InvalidInput(f"must be > 0, got {threshold_m}", source=owner,
-                           field="threshold_m")
-    if not 0 < large_fraction <= 1:
-        raise InvalidInput(f"must be in (0, 1], got {large_fraction}", source=owner,
-                           field="large_fraction")
-    for name, value, least in (("n_iterations", n_iterations, 1),
-                               ("min_inliers", min_inliers, 3), ("max_sample", max_sample, 3)):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
-            raise InvalidInput(f"expected a whole number ≥ {least}, got {value!r}",
-                               source=owner, field=name)
-    u = None
-    if up is not None:
-        u = np.asarray(up, dtype=float)
-        if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
-            raise InvalidInput(f"expected a finite non-zero (3,) vector, got {up!r}",
-                               source=owner, field="up")
-        u = u / np.linalg.norm(u)
+    p, u = _floor_inputs(points, up, threshold_m, large_fraction,
+                         {"n_iterations": n_iterations, "min_inliers": min_inliers,
+                          "max_sample": max_sample})
     if len(p) < min_inliers:
         return _no_floor()
     rng = _rng(seed)
@@ -182,27 +160,10 @@ def fit_floor(
     if spread[1] <= 1e-9 * max(spread[0], 1e-300):        # collinear: no unique plane
         return _no_floor()
     tri = sub[rng.integers(0, len(sub), (n_iterations, 3))]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    norm = np.linalg.norm(n, axis=1)
-    ok = norm > 1e-12
-    n, a = n[ok] / norm[ok, None], tri[ok, 0]
-    if u is not None:
-        n = _oriented(n, u)
-        if max_tilt_deg is not None:
-            keep = n @ u > np.cos(np.deg2rad(max_tilt_deg))
-            n, a = n[keep], a[keep]
-    if not len(n):
+    plane = _ransac_plane(sub, tri, u, threshold_m, max_tilt_deg, large_fraction)
+    if plane is None:
         return _no_floor()
-    d = -np.einsum("ij,ij->i", n, a)
-    near = np.abs(sub @ n.T + d) < threshold_m            # (points, hypotheses)
-    counts = near.sum(axis=0)
-    if u is None:
-        best = int(np.argmax(counts))
-    else:
-        height = (sub @ u) @ near / np.maximum(counts, 1)  # mean height of the inliers
-        large = counts >= large_fraction * counts.max()
-        best = np.flatnonzero(large)[np.argmin(height[large])]
-    normal, offset = n[best], float(d[best])
+    normal, offset = plane
     chosen = None
     for _ in range(3):                                    # least-squares refits
         inliers = np.abs(p @ normal + offset) < threshold_m
@@ -217,6 +178,64 @@ def fit_floor(
         offset = -float(normal @ c)
     inliers = np.abs(p @ normal + offset) < threshold_m
     return FloorPlane(normal, offset, int(inliers.sum()))
+
+
+def _floor_inputs(points: np.ndarray, up: Sequence[float] | None, threshold_m: float,
+                  large_fraction: float, counts: dict[str, int]
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`fit_floor`'s finite points ``(n, 3)`` and unit ``up`` (or None), checked."""
+    owner = "fit_floor"
+    p = np.asarray(points, dtype=float)
+    if p.ndim < 1 or p.shape[-1] != 3:
+        raise InvalidInput(f"expected shape (n, 3), got {p.shape}", source=owner,
+                           field="points")
+    p = p.reshape(-1, 3)
+    if not threshold_m > 0:
+        raise InvalidInput(f"must be > 0, got {threshold_m}", source=owner,
+                           field="threshold_m")
+    if not 0 < large_fraction <= 1:
+        raise InvalidInput(f"must be in (0, 1], got {large_fraction}", source=owner,
+                           field="large_fraction")
+    for name, value in counts.items():
+        least = 1 if name == "n_iterations" else 3
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+            raise InvalidInput(f"expected a whole number ≥ {least}, got {value!r}",
+                               source=owner, field=name)
+    if up is None:
+        return p[np.isfinite(p).all(axis=1)], None
+    u = np.asarray(up, dtype=float)
+    if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
+        raise InvalidInput(f"expected a finite non-zero (3,) vector, got {up!r}",
+                           source=owner, field="up")
+    return p[np.isfinite(p).all(axis=1)], u / np.linalg.norm(u)
+
+
+def _ransac_plane(sub: np.ndarray, tri: np.ndarray, u: np.ndarray | None, threshold_m: float,
+                  max_tilt_deg: float | None, large_fraction: float
+                  ) -> tuple[np.ndarray, float] | None:
+    """The best of the planes through the point triples ``tri (k, 3, 3)``, scored on
+    ``sub (m, 3)`` (:func:`fit_floor`'s rule): ``(normal (3,), offset)``, or None."""
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    ok = norm > 1e-12
+    n, a = n[ok] / norm[ok, None], tri[ok, 0]
+    if u is not None:
+        n = _oriented(n, u)
+        if max_tilt_deg is not None:
+            keep = n @ u > np.cos(np.deg2rad(max_tilt_deg))
+            n, a = n[keep], a[keep]
+    if not len(n):
+        return None
+    d = -np.einsum("ij,ij->i", n, a)
+    near = np.abs(sub @ n.T + d) < threshold_m            # (points, hypotheses)
+    counts = near.sum(axis=0)
+    if u is None:
+        best = int(np.argmax(counts))
+    else:
+        height = (sub @ u) @ near / np.maximum(counts, 1)  # mean height of the inliers
+        large = counts >= large_fraction * counts.max()
+        best = np.flatnonzero(large)[np.argmin(height[large])]
+    return n[best], float(d[best])
 
 
 def floor_from_feet(
