@@ -8,7 +8,6 @@ import os
 import selectors
 import signal
 import struct
-import sys
 import time
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from hypothesis import strategies as st
 
 from gaitscope.data import Analog, Angles, Events, Motion, Subject, Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.io import _c3d_native
+from gaitscope.io import _c3d_names, _c3d_native
 from gaitscope.io._c3d_layout import scan
 from gaitscope.io._c3d_names import angle_components
 from gaitscope.io.c3d import read_c3d, write_c3d
@@ -317,8 +316,8 @@ def test_synthetic_round_trip(tmp_path):
 
 
 def test_partial_angle_triple_and_missing_skeleton(tmp_path, monkeypatch):
-    """One PiG component alone is written with NaN partners; no skeleton → _x/_y/_z names."""
-    monkeypatch.setitem(sys.modules, "gaitscope.skeleton", None)  # import fails → fallback
+    """One PiG component alone is written with NaN partners; no PiG mapping → _x/_y/_z."""
+    monkeypatch.setattr(_c3d_names, "PIG_ANGLE_COMPONENTS", {})   # no canonical names
     assert angle_components("LKneeAngles") == ("LKneeAngles_x", "LKneeAngles_y", "LKneeAngles_z")
     m = Motion(np.ones((5, 1, 3)), ("M",), rate_hz=10.0)
     a = Angles(np.arange(5.0)[:, None], ("LKneeAngles_x",), rate_hz=10.0)
@@ -330,10 +329,8 @@ def test_partial_angle_triple_and_missing_skeleton(tmp_path, monkeypatch):
 
 
 def test_pig_component_names_from_skeleton(monkeypatch):
-    fake = type(sys)("gaitscope.skeleton")
-    fake.PIG_ANGLE_COMPONENTS = {"LKneeAngles": ("knee_flexion_l", "knee_varus_l",
-                                                 "knee_rotation_l")}
-    monkeypatch.setitem(sys.modules, "gaitscope.skeleton", fake)
+    monkeypatch.setattr(_c3d_names, "PIG_ANGLE_COMPONENTS",
+                        {"LKneeAngles": ("knee_flexion_l", "knee_varus_l", "knee_rotation_l")})
     trial = read_c3d(real_path("btk/PiG_Motion-FlatFoot-One.c3d"))
     ref = _ezc3d(real_path("btk/PiG_Motion-FlatFoot-One.c3d"))
     i = ref["labels"].index("LKneeAngles")

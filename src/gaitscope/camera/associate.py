@@ -63,6 +63,7 @@ from gaitscope.camera._associate_track import Track, extend_back, follow, match_
 from gaitscope.data.camera import CameraRig
 from gaitscope.data.keypoints import Keypoints2D
 from gaitscope.errors import InvalidInput
+from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
 
 __all__ = ["Detections", "PersonAssociator", "merge_detections"]
 
@@ -302,8 +303,6 @@ class PersonAssociator:
     @staticmethod
     def _names(names, n_points: int) -> tuple[str, ...]:
         if names is None:
-            from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
-
             try:
                 return keypoint_names(keypoint_model_for_count(n_points))
             except InvalidInput:

@@ -30,6 +30,8 @@ import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput, MissingDependency
+from gaitscope.io.openpose import read_openpose_people
+from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
 
 __all__ = ["PoseBackend", "OpenPoseFolder", "MediaPipePose", "detect_frames",
            "landmarks_to_pixels"]
@@ -145,9 +147,6 @@ class OpenPoseFolder:
 
     def _load(self) -> None:
         if not hasattr(self, "_frames"):
-            from gaitscope.io.openpose import read_openpose_people
-            from gaitscope.skeleton import keypoint_model_for_count
-
             frames, names = read_openpose_people(Path(self.folder), model=self.model_name)
             self._frames, self._next = frames[0], 0
             self.model = self.model_name or keypoint_model_for_count(len(names))
@@ -173,8 +172,6 @@ def detect_frames(backend: PoseBackend, frames: Iterable[np.ndarray], *, rate_hz
         ``(1, frames, points, 2)`` with canonical names of the backend's model; frames
         without anyone are NaN.
     """
-    from gaitscope.skeleton import keypoint_names
-
     rows = []
     for image in frames:
         people = np.asarray(backend.detect(image), dtype=float)

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitscope.errors import InvalidInput
+from gaitscope.gait import reference as ref
 
 __all__ = ["GPS_VARIABLES", "NormativeBand", "load_schwartz2008", "load_gcd", "load_timedist",
            "default_normative", "gait_profile_score", "to_points"]
@@ -195,8 +196,7 @@ def default_normative(speed_nd: float = 0.43, n_points: int = 51) -> NormativeBa
     """Schwartz 2008 band from the twin's shipped Fourier copy.
 
     Note: this evaluates :mod:`gaitscope.gait.reference` (8-harmonic fits of the
-    published curves, ≤ 0.6° from them), imported lazily; pass a loaded band for
-    clinical use.
+    published curves, ≤ 0.6° from them); pass a loaded band for clinical use.
 
     Parameters
     ----------
@@ -205,8 +205,6 @@ def default_normative(speed_nd: float = 0.43, n_points: int = 51) -> NormativeBa
     n_points
         Samples over 0–100 %.
     """
-    from gaitscope.gait import reference as ref
-
     pct = np.linspace(0.0, 100.0, n_points)
     phase = pct / 100.0
     mean = {c: ref.normative_mean(c, phase, speed_nd) for c in

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gaitscope.data import CameraRig, Keypoints2D, Motion, Trial
 from gaitscope.errors import InvalidInput
 
 __all__ = ["Format", "FORMATS", "format_of", "read", "read_rig", "read_trial", "write"]
@@ -110,8 +111,6 @@ def read(path: str | os.PathLike[str], **options: Any) -> Any:
 def read_trial(path: str | os.PathLike[str]) -> Any:
     """A :class:`~gaitscope.data.Trial` from a file of trajectories (C3D, TRC, CSV: a
     bare :class:`~gaitscope.data.Motion` is wrapped)."""
-    from gaitscope.data import Motion, Trial
-
     obj = read(path)
     if isinstance(obj, Trial):
         return obj
@@ -123,8 +122,6 @@ def read_trial(path: str | os.PathLike[str]) -> Any:
 def read_rig(path: str | os.PathLike[str], *, field: str = "calibration") -> Any:
     """The :class:`~gaitscope.data.CameraRig` of a calibration file (at least one
     camera); ``field`` names the option in the error."""
-    from gaitscope.data import CameraRig
-
     rig = read(path)
     if not isinstance(rig, CameraRig) or len(rig) < 1:
         raise InvalidInput(f"holds a {type(rig).__name__}, not a camera calibration",
@@ -138,8 +135,6 @@ def write(path: str | os.PathLike[str], obj: Any, **options: Any) -> None:
     A :class:`~gaitscope.data.Keypoints2D` written to a path without a suffix becomes
     an OpenPose JSON folder.
     """
-    from gaitscope.data import Keypoints2D
-
     if isinstance(obj, Keypoints2D) and not Path(path).suffix:
         fmt = FORMATS["openpose"]
     else:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 
+from gaitscope.skeleton import PIG_ANGLE_COMPONENTS
+
 __all__ = [
     "ANGLE_AXES", "CONTEXT_SIDE", "KIND_DESCRIPTION", "KIND_ICON", "KIND_LABEL", "LABEL_KIND",
     "OUTPUT_TYPES", "PROCESSING_MM", "SIDE_CONTEXT", "angle_components", "angle_labels",
@@ -39,10 +41,6 @@ PROCESSING_MM = {
 
 
 def _pig_components() -> dict[str, tuple[str, str, str]]:
-    try:
-        from gaitscope.skeleton import PIG_ANGLE_COMPONENTS
-    except ImportError:
-        return {}
     return dict(PIG_ANGLE_COMPONENTS)
 
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from gaitscope import __version__
 from gaitscope.data import Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.io._c3d_layout import read_head, scan
@@ -169,8 +170,6 @@ def _points(trial: Trial) -> tuple[list[str], list[np.ndarray], dict[str, list[s
 
 def _build(trial: Trial) -> Any:
     import ezc3d
-
-    from gaitscope import __version__
 
     m = trial.motion
     first = m.t0_s * m.rate_hz

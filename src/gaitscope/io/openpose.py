@@ -28,6 +28,7 @@ import numpy as np
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_dir, reading
+from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
 
 __all__ = ["read_openpose", "read_openpose_people", "write_openpose"]
 
@@ -44,8 +45,6 @@ _Frame = tuple[np.ndarray, list[int]]
 def _names(model: str | None, n: int | None, where: str | os.PathLike[str] | None
            ) -> tuple[str, ...]:
     """Canonical point names of ``model``, or of the model with ``n`` keypoints."""
-    from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
-
     try:
         names = keypoint_names(model if model is not None else keypoint_model_for_count(n))
     except InvalidInput as exc:

@@ -56,6 +56,7 @@ def read_tum_sequence(folder: str | os.PathLike[str], *, depth_scale: float = 50
     depth_scale
         Raw depth units per metre (TUM: 5000).
     """
+    # on use: the image readers import OpenCV, which io.tum does not need otherwise
     from scipy.spatial.transform import Rotation
 
     from gaitscope.io.depth import read_depth_png

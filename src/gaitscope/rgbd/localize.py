@@ -20,7 +20,7 @@ are camera → world.  A lost frame has NaN pose.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -35,10 +35,8 @@ from gaitscope.rgbd._features import (
     rotation_angle_deg,
     solve_pnp,
 )
+from gaitscope.rgbd.mapping import KeyframeMap
 from gaitscope.rgbd.metrics import align_rigid, ate_rmse, relative_pose_error
-
-if TYPE_CHECKING:
-    from gaitscope.rgbd.mapping import KeyframeMap
 
 __all__ = ["human_mask", "Localizer", "CameraPose", "Trajectory", "OrbParams", "detect_orb",
            "backproject", "match_ratio", "PnPResult", "solve_pnp", "rotation_angle_deg",

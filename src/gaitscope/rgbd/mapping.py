@@ -27,6 +27,7 @@ import numpy as np
 
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
+from gaitscope.io.files import atomic_path
 from gaitscope.kinematics import fit_floor
 from gaitscope.rgbd._features import (
     OrbParams,
@@ -129,8 +130,6 @@ def save_map(keyframe_map: KeyframeMap, path: str | os.PathLike[str]) -> Path:
     Path
         The file written.
     """
-    from gaitscope.io.files import atomic_path
-
     target = Path(path)
     arrays = {name: np.asarray(getattr(keyframe_map, name)) for name in _FIELDS}
     with atomic_path(target) as tmp, open(tmp, "wb") as f:

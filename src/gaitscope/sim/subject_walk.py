@@ -8,6 +8,7 @@ import numpy as np
 
 from gaitscope.data import Angles, Events, Motion, Trial
 from gaitscope.errors import InvalidInput
+from gaitscope.gait.reference import normative_mean
 from gaitscope.sim.anthropometry import Body, make_body
 from gaitscope.sim.patterns import FOOT_OFF, PATTERNS, Style, joint_curves
 from gaitscope.sim.walking import skeleton_positions
@@ -169,8 +170,6 @@ def static_trial(body: Body | None = None, *, duration_s: float = 1.0, rate_hz: 
     Trial
         ``motion`` with the same points as :func:`simulate_walk`, label ``"static"``.
     """
-    from gaitscope.gait.reference import normative_mean
-
     body = body if body is not None else make_body()
     style = style if style is not None else Style()
     n = int(round(duration_s * rate_hz)) + 1
