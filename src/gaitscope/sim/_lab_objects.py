@@ -111,8 +111,10 @@ def rig_focus(rig: CameraRig) -> np.ndarray:
     return np.mean(hits, axis=0)
 
 
-def _offsets(start_offsets_s: Sequence[float] | None, n_cameras: int, max_offset_s: float,
-             rng: np.random.Generator) -> np.ndarray:
+def start_offsets(start_offsets_s: Sequence[float] | None, n_cameras: int,
+                  max_offset_s: float, rng: np.random.Generator) -> np.ndarray:
+    """Each camera's start offset ``(n_cameras,)``, seconds: ``start_offsets_s`` checked,
+    or drawn by :func:`camera_offsets` (up to ``max_offset_s``) when it is ``None``."""
     if start_offsets_s is None:
         return camera_offsets(n_cameras, max_offset_s=max_offset_s, rng=rng)
     off = np.asarray(start_offsets_s, dtype=float).reshape(-1)
@@ -246,7 +248,7 @@ def dropped_object(rig: CameraRig, *, release_s: float, duration_s: float,
     release = number(release_s, "release_s", low=-np.inf)
     radius = number(ball_radius_m, "ball_radius_m")
     e = number(restitution, "restitution", high=1.0, open_high=True)
-    offsets = _offsets(start_offsets_s, len(rig), number(max_offset_s, "max_offset_s"), g)
+    offsets = start_offsets(start_offsets_s, len(rig), number(max_offset_s, "max_offset_s"), g)
     n = int(np.floor(number(duration_s, "duration_s") * rate + 1e-9)) + 1
     hand = (np.array([rig_focus(rig)[0], 0.0, 1.2]) if hand_m is None
             else np.asarray(hand_m, dtype=float).reshape(3))

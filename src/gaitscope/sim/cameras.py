@@ -35,12 +35,12 @@ from gaitscope.sim._lab_objects import (
     GRAVITY_M_S2,
     DropView,
     RodView,
-    _offsets,
     camera_offsets,
     camera_times,
     dropped_object,
     rig_focus,
     rod_views,
+    start_offsets,
 )
 
 __all__ = [
@@ -278,7 +278,7 @@ def render_trial(trial: Trial, rig: CameraRig, *, rate_hz: float = 50.0,
     g = check_rng(rng)
     rate = number(rate_hz, "rate_hz", open_low=True)
     motion = trial.motion
-    offsets = _offsets(start_offsets_s, len(rig), number(max_offset_s, "max_offset_s"), g)
+    offsets = start_offsets(start_offsets_s, len(rig), number(max_offset_s, "max_offset_s"), g)
     duration = motion.duration_s if duration_s is None else number(duration_s, "duration_s")
     n = int(np.floor(duration * rate + 1e-9)) + 1
     times = motion.t0_s + camera_times(offsets, n, rate)
