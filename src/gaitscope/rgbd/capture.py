@@ -28,11 +28,11 @@ import numpy as np
 
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
-from gaitscope.kinematics.frames import rotation_onto_z
+from gaitscope.kinematics.frames import fit_floor, rotation_onto_z
 from gaitscope.rgbd.depth import DepthFilter
 from gaitscope.rgbd.lift import DepthLifter, back_project
 from gaitscope.rgbd.localize import Localizer, human_mask
-from gaitscope.rgbd.mapping import KeyframeMap, fit_floor_plane
+from gaitscope.rgbd.mapping import KeyframeMap
 from gaitscope.rgbd.stream import RGBDStream
 from gaitscope.rgbd.tracking import JointTracker
 
@@ -147,7 +147,7 @@ class RGBDCapture(RGBDStream):
             z = depth_m[v, u]
             ok = np.isfinite(z)
             pts = back_project(np.stack([u[ok], v[ok]], -1).astype(float), z[ok], self.camera)
-            plane = fit_floor_plane(pts, up=(0.0, -1.0, 0.0))     # camera y points down
+            plane = fit_floor(pts, up=(0.0, -1.0, 0.0))           # camera y points down
             if not np.isfinite(plane.normal).all():
                 raise InvalidInput("no floor in the first depth frame, and no map to level "
                                    "the world with", source=_OWNER, field="depth")
