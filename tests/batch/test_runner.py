@@ -23,6 +23,12 @@ def _leftovers(out: Path) -> list[str]:
     return sorted(p.name for p in out.iterdir() if ".tmp-" in p.name or ".old-" in p.name)
 
 
+def _published(out: Path) -> set[str]:
+    """Trials whose result folder is published (a staging folder's record is not)."""
+    return {p.parent.name for p in out.glob("*/batch.json")
+            if not p.parent.name.startswith(".")}
+
+
 def test_cluster_gives_the_serial_result_and_reports_the_corrupt_trial(
         cohort_dir, tmp_path, cluster_client):
     jobs = discover_trials(cohort_dir, "analyze")
@@ -181,13 +187,13 @@ def test_a_killed_batch_resumes(tmp_path):
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and proc.poll() is None:
-            if out.is_dir() and len(list(out.glob("*/batch.json"))) >= 3:
+            if out.is_dir() and len(_published(out)) >= 3:
                 break
             time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)
     finally:
         proc.wait()
-    finished = {p.parent.name for p in out.glob("*/batch.json")}
+    finished = _published(out)
     assert 3 <= len(finished) < 20
     resumed = run_batch(twin_jobs(20), out, serial=True)
     assert {o.trial_id for o in resumed.skipped} == finished

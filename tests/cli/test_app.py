@@ -8,6 +8,7 @@ import pytest
 
 from gaitscope import io
 from gaitscope.cli import main
+from gaitscope.errors import InvalidInput
 from gaitscope.sim import walk
 from tests.conftest import shared_file
 
@@ -87,19 +88,42 @@ def test_missing_file_and_unknown_suffix(tmp_path, capsys):
     assert code == 2 and "unknown file type" in err
 
 
-def test_demo_runs_and_measures_against_truth(tmp_path, capsys):
-    code, out, err = run(["demo", "--out", str(tmp_path / "demo")], capsys)
-    assert code in (0, None), err
-    from gaitscope.pipelines.demo import run_demo
+def test_demo_runs_labs_the_way_user_data_goes(tmp_path, capsys):
+    """The demo's analysis and walkway labs: the twin's session files are written, the
+    labs' steps run on them, and each lab's result is checked against the truth."""
+    from gaitscope.results import find_trials, read_manifest, read_twin_check
 
-    res = run_demo(tmp_path / "again")
+    out = tmp_path / "demo"
+    code, text, err = run(["demo", "--out", str(out), "--lab", "analysis", "--lab", "walkway"],
+                          capsys)
+    assert code in (0, None), err
+    assert "walking speed" in text and "camera clock T1" in text
+    assert (out / "twin" / "analysis" / "walk.c3d").is_file()       # the lab's own files
+    assert (out / "twin" / "walkway" / "pressure.asf").is_file()
+    assert read_manifest(out)["kind"] == "session"
+    assert find_trials(out) == [out / "analysis", out / "walkway"]
+    check = read_twin_check(out / "analysis" / "twin_check.json")
+    rows = {r["quantity"]: r for r in check["rows"]}
+    assert rows["walking speed"]["error"].endswith("%")
+    assert float(rows["walking speed"]["error"][:-2]) < 1.0          # measured 0.25 %
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert 'href="#t1"' in html and "against the digital twin" in html.lower()
+
+
+def test_demo_values_against_truth(tmp_path):
+    from gaitscope.pipelines.demo import run_demo
+    from gaitscope.sim import walk
+
+    res = run_demo(tmp_path / "again", labs=["analysis"])
+    v = res.values["analysis"]
     truth = walk()
-    assert res.values["speed_m_s"] == pytest.approx(truth.meta["speed_m_s"], rel=0.01)
-    cadence = truth.meta["cadence_steps_min"]
-    assert res.values["cadence_steps_min"] == pytest.approx(cadence, rel=2e-3)
-    assert res.values["thigh_r_m"] == pytest.approx(0.245 * 1.75, abs=1e-6)
-    assert res.values["gps_l_deg"] < 3.0  # the twin walks the normal mean (measured 1.4°)
-    assert "walking speed" in out and (tmp_path / "demo" / "demo_walk.c3d").exists()
+    assert v["speed_m_s"] == pytest.approx(truth.meta["speed_m_s"], rel=0.01)
+    assert v["cadence_steps_min"] == pytest.approx(truth.meta["cadence_steps_min"], rel=2e-3)
+    assert v["thigh_r_m"] == pytest.approx(0.245 * 1.75, abs=1e-6)
+    assert v["gps_l_deg"] < 3.0  # the twin walks the normal mean (measured 1.4°)
+    assert v["c3d_round_trip_m"] < 1e-6 and v["trc_round_trip_m"] < 1e-8
+    with pytest.raises(InvalidInput, match="unknown lab"):
+        run_demo(tmp_path / "x", labs=["moon"])
 
 
 def test_console_script_entry_point_has_no_traceback(tmp_path):
@@ -198,3 +222,20 @@ def test_analyze_a_bad_file_is_one_line(tmp_path, capsys):
     code, _, err = run(["analyze", str(bad), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "walk.trc" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_run_a_labs_session_file(tmp_path, capsys):
+    """`simulate --scene analysis`, `run --example analysis` into the folder, `run` it."""
+    code, _, err = run(["simulate", "--scene", "analysis", "--out", str(tmp_path)], capsys)
+    assert code in (0, None), err
+    code, text, err = run(["run", "--example", "analysis"], capsys)
+    assert code in (0, None) and text.startswith("# gaitscope session"), err
+    (tmp_path / "session.toml").write_text(text)
+    code, out, err = run(["run", str(tmp_path / "session.toml")], capsys)
+    assert code in (0, None), err
+    assert "plug-in-gait model" in out and (tmp_path / "analysis" / "parameters.json").is_file()
+    (tmp_path / "bad.toml").write_text('[analyze]\ntrial = "walk.c3d"\nflat_foot = "yes"\n')
+    code, _, err = run(["run", str(tmp_path / "bad.toml")], capsys)
+    assert code == 2 and "bad.toml [analyze]: flat_foot: expected bool" in err
+    code, _, err = run(["run", "--example", "moon"], capsys)
+    assert code == 2 and "unknown lab or set-up" in err

@@ -11,7 +11,6 @@ from __future__ import annotations
 import operator
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from gaitscope.data.validate import positive_finite
 from gaitscope.errors import InvalidInput
@@ -159,6 +158,10 @@ def lowpass(values: np.ndarray, rate_hz: float, cutoff_hz: float, *, order: int 
         raise InvalidInput(f"expected an integer ≥ 1, got {order}", source=_LOWPASS,
                            field="order")
     columns, _, _, rebuild = unwrap(values, rate, axis, _LOWPASS)
+    # scipy.signal takes seconds to import (scipy ≥ 1.15): on use, so that the command
+    # line starts quickly
+    from scipy.signal import butter, sosfiltfilt
+
     sos = butter(order, cutoff, fs=rate, output="sos")
     if padlen is None:
         padlen = 3 * (2 * len(sos) + 1)  # sosfiltfilt's default for full sections

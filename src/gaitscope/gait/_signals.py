@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from gaitscope.data.events import Events
 from gaitscope.data.motion import Motion
@@ -128,7 +127,11 @@ def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.
 
 def _peaks(x: np.ndarray, *, distance: int, prominence: float) -> np.ndarray:
     """Interior local maxima of ``x`` with sub-frame (parabolic) positions, in frames."""
-    idx, _ = signal.find_peaks(x, distance=max(1, distance), prominence=prominence)
+    # scipy.signal takes seconds to import (scipy ≥ 1.15): on use, so that the command
+    # line starts quickly
+    from scipy.signal import find_peaks
+
+    idx, _ = find_peaks(x, distance=max(1, distance), prominence=prominence)
     idx = idx[(idx > 0) & (idx < len(x) - 1)]
     a, b, c = x[idx - 1], x[idx], x[idx + 1]
     den = a - 2 * b + c

@@ -32,6 +32,7 @@ from gaitscope.pipelines.labs import LABS, Lab
 from gaitscope.pipelines.setup import Outcome, execute
 from gaitscope.pipelines.twin import simulate
 from gaitscope.results import ResultFolder, write_twin_check
+from gaitscope.rgbd.metrics import align_rigid
 from gaitscope.sim.cameras import smooth_at
 
 __all__ = ["DemoResult", "run_demo", "DEMO_SCENES"]
@@ -80,6 +81,9 @@ class _Check:
     def relative(self, name: str, key: str, value: float, true: float, unit: str,
                  fmt: str = ".3f") -> None:
         self.values[key] = float(value)
+        if not np.isfinite(value):
+            self.rows.append((name, "not measured", f"{true:{fmt}} {unit}", ""))
+            return
         err = abs(value - true) / abs(true) * 100 if true else float("nan")
         self.rows.append((name, f"{value:{fmt}} {unit}", f"{true:{fmt}} {unit}",
                           f"{err:.2f} %"))
@@ -100,7 +104,8 @@ def _gait_rows(check: _Check, outcome: Outcome, truth: Trial) -> None:
     check.relative("walking speed", "speed_m_s", p.speed_m_s, truth.meta["speed_m_s"], "m/s")
     check.relative("cadence", "cadence_steps_min", p.cadence_steps_min,
                    truth.meta["cadence_steps_min"], "steps/min", ".1f")
-    stride = float(np.nanmean([p.per_side[s]["stride_length_m"][0] for s in "LR"]))
+    sides = np.array([p.per_side[s]["stride_length_m"][0] for s in "LR"])
+    stride = float(sides[np.isfinite(sides)].mean()) if np.isfinite(sides).any() else np.nan
     check.relative("stride length", "stride_m", stride,
                    truth.meta["speed_m_s"] * 120.0 / truth.meta["cadence_steps_min"], "m")
 
@@ -120,14 +125,25 @@ def _angle_rows(check: _Check, est: Any, truth: Any, names: Sequence[str],
 
 
 def _point_rmse(check: _Check, est: Motion, truth: Motion, t_truth: np.ndarray,
-                label: str) -> None:
+                label: str, *, align: bool = False) -> None:
+    """RMSE of the 3D points against the truth at ``t_truth``; with ``align``, after
+    the best rigid alignment of all of them (a calibrated lab's world is its own, e.g.
+    the rod's, not the twin's)."""
     names = [n for n in est.names if n in truth.names]
-    tp = smooth_at(truth.select(names), t_truth)
-    e = np.linalg.norm(est.select(names).positions - tp, axis=-1) * 1e3
-    e = e[np.isfinite(e)]
-    rmse = float(np.sqrt(np.mean(e ** 2))) if e.size else float("nan")
-    check.error(label, "points_rmse_mm", rmse, f"{rmse:.1f} mm RMSE",
-                f"{len(names)} points")
+    tp = smooth_at(truth.select(names), t_truth).reshape(-1, 3)
+    ep = est.select(names).positions.reshape(-1, 3)
+    ok = np.isfinite(tp).all(axis=1) & np.isfinite(ep).all(axis=1)
+    if align and ok.sum() >= 3:
+        R, t = align_rigid(ep[ok], tp[ok])
+        ep = ep @ R.T + t
+    e = np.linalg.norm(ep[ok] - tp[ok], axis=1) * 1e3
+    if not e.size:
+        check.error(label, "points_median_mm", np.nan, "not measured")
+        return
+    median, rmse = float(np.median(e)), float(np.sqrt(np.mean(e ** 2)))
+    check.values["points_rmse_mm"] = rmse
+    check.error(label + (" (rigidly aligned)" if align else ""), "points_median_mm", median,
+                f"{median:.1f} mm median", f"RMSE {rmse:.1f} mm, {len(names)} points")
 
 
 # -- the labs' checks ----------------------------------------------------------------------
@@ -189,7 +205,8 @@ def _check_stereo(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
     check.error("camera sync (worst)", "sync_ms", sync, f"{sync:.2f} ms")
     shift = cap.quality["clock_shift_s"]
     m = cap.trial.motion
-    _point_rmse(check, m, scene.trial.motion, m.times_s - shift + off[0], "markers")
+    _point_rmse(check, m, scene.trial.motion, m.times_s - shift + off[0], "markers",
+                align=True)
     _gait_rows(check, outcomes[-1], scene.trial)
     est = cap.analysis.trial.angles
     _angle_rows(check, est, scene.trial.angles, ("knee_flexion_r", "knee_flexion_l"),
@@ -302,7 +319,7 @@ def run_demo(out_dir: str | os.PathLike[str], *, labs: Sequence[str] | None = No
             if on_lab is not None:
                 on_lab(name)
             twin = session.path / "twin" / name
-            scene, _ = simulate(name, twin, **DEMO_SCENES[name])
+            scene, _ = simulate(name, twin, dense_truth=False, **DEMO_SCENES[name])
             outcomes = _run_lab(LABS[name], twin, session.path / name)
             check = _CHECKS[name](scene, outcomes, twin)
             write_twin_check(session.path / name, name, check.rows, _headline(name, check))

@@ -42,7 +42,8 @@ class Lab:
 MARKERLESS_CAMERAS = ("cam0", "cam1", "cam2", "cam3")
 """The markerless lab's cameras, as its twin scene names them."""
 MARKERLESS_RATE_HZ = 50.0
-"""The frame rate of the markerless twin's cameras (OpenPose JSON stores none)."""
+"""The frame rate of the markerless twin's cameras (OpenPose JSON stores none); they are
+synchronised (started together)."""
 
 LABS: dict[str, Lab] = {lab.name: lab for lab in (
     Lab("analysis", "A 3D trial from a marker-based motion-capture system (C3D with "
@@ -58,7 +59,8 @@ LABS: dict[str, Lab] = {lab.name: lab for lab in (
         "JSON per camera), no markers",
         (Step("mocap", {"calibration": "calibration.toml",
                         "keypoints": [f"keypoints/{c}" for c in MARKERLESS_CAMERAS]},
-              "markerless", {"rate_hz": MARKERLESS_RATE_HZ}),)),
+              "markerless", {"rate_hz": MARKERLESS_RATE_HZ,
+                             "offsets_ms": ",".join("0" for _ in MARKERLESS_CAMERAS)}),)),
     Lab("rgbd", "One RGB-D camera on a robot following the walker: map the empty room, "
         "then capture the walk",
         (Step("rgbd-map", {"color": "map_frames/rgb", "depth": "map_frames/depth",

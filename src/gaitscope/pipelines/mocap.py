@@ -136,8 +136,10 @@ def reconstruct(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None
         Known start offsets ``(cameras,)``, seconds, camera 0 = 0.
     refine
         Refine the offsets by cross-correlating the tracks' 2D speeds (default: only
-        when there is no dropped object — its release and impact are already good to
-        ~1 ms, and speed correlation misleads between far-apart viewpoints).
+        when neither a dropped object nor known offsets are given — the drop's release
+        and impact are already good to ~1 ms, known offsets are known, and speed
+        correlation misleads between far-apart viewpoints: on the markerless twin's
+        90° arc it put synchronous cameras 10–50 ms apart).
     max_reprojection_px, noise_px
         Outlier gating and the pixel noise behind the 3D covariance.
 
@@ -156,7 +158,9 @@ def reconstruct(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None
         offsets = np.asarray(offsets_s, dtype=float)
     else:
         offsets = np.zeros(tracks.n_cameras)
-    if (drop is None if refine is None else refine) and tracks.n_cameras > 1:
+    if refine is None:
+        refine = drop is None and offsets_s is None
+    if refine and tracks.n_cameras > 1:
         offsets = refine_offsets(tracks, tracks.rate_hz, offsets)
     common = resample_to_common(tracks, offsets, tracks.rate_hz)
     tri = triangulate(common, rig, max_reprojection_px=max_reprojection_px, noise_px=noise_px)
@@ -203,7 +207,8 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
     drop
         The dropped object's tracks on the same clocks (synchronisation, levelling).
     offsets_s
-        Known start offsets ``(cameras,)`` when there is no drop (default synchronous).
+        Known start offsets ``(cameras,)`` when there is no drop; without either, the
+        offsets are found from the tracks' 2D speeds (:func:`reconstruct`).
     level
         Turn the world so z is up along the drop's gravity, when its direction is known
         to ``max_level_sd_deg`` (one SD) or better.
@@ -234,7 +239,6 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
         if level:
             rig, tilt = level_rig(rig, gravity, gravity_sd_deg, max_sd_deg=max_level_sd_deg)
     trial, offsets, tri = reconstruct(tracks, rig, offsets_s=offsets_s,
-                                      refine=None if drop is None else False,
                                       max_reprojection_px=max_reprojection_px)
     motion = trial.motion
     seen_any = np.isfinite(motion.positions).any(axis=(1, 2))

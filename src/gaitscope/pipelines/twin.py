@@ -19,14 +19,13 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from gaitscope import io
 from gaitscope.camera.triangulate import triangulate
-from gaitscope.classify.dataset import GaitDataset, build_dataset
 from gaitscope.data import CameraRig, Motion, Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.filters import butterworth
@@ -38,6 +37,9 @@ from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.patterns import PATTERNS
 from gaitscope.sim.scenes import SCENES, make_scene, write_scene
 from gaitscope.sim.subject_walk import static_trial
+
+if TYPE_CHECKING:                                 # the [ml] extra, imported on use
+    from gaitscope.classify.dataset import GaitDataset
 
 __all__ = ["PATTERNS", "SCENE_OPTIONS", "simulate", "write_cohort", "cohort_walk",
            "EST_PIPELINE", "twin_est_motion", "twin_datasets"]
@@ -51,9 +53,11 @@ calibration needs, the empty room's frames a map needs."""
 
 
 def simulate(scene: str, out: str | os.PathLike[str], *, seed: int = 0,
-             pattern: str = "normal", **options: Any) -> tuple[Any, list[Path]]:
+             pattern: str = "normal", dense_truth: bool = True, **options: Any
+             ) -> tuple[Any, list[Path]]:
     """Render the lab ``scene`` (:data:`gaitscope.sim.scenes.SCENES`) and write its files
-    into ``out``, with :data:`SCENE_OPTIONS` unless ``options`` say otherwise.
+    into ``out``, with :data:`SCENE_OPTIONS` unless ``options`` say otherwise
+    (``dense_truth``: also the per-pixel truth of RGB-D frames, ~1 MB a frame).
 
     Returns
     -------
@@ -65,7 +69,7 @@ def simulate(scene: str, out: str | os.PathLike[str], *, seed: int = 0,
                            source="simulate", field="scene")
     rendered = make_scene(scene, seed=seed, pattern=pattern,
                           **{**SCENE_OPTIONS.get(scene, {}), **options})
-    return rendered, write_scene(rendered, out)
+    return rendered, write_scene(rendered, out, dense_truth=dense_truth)
 
 
 def write_cohort(out: str | os.PathLike[str], n_subjects: int = 16, repeats: int = 8, *,
@@ -178,6 +182,8 @@ def twin_datasets(n_subjects: int = 16, patterns: Sequence[str] | None = None,
     gt, est
         GT: true joints and true events; ``est`` is None when not asked for.
     """
+    from gaitscope.classify.dataset import build_dataset  # the [ml] extra: on use
+
     rig = diagonal_rig()
     gt_items, est_items = [], []
     for k, item in enumerate(cohort(n_subjects, patterns or PATTERNS, repeats, seed=seed)):

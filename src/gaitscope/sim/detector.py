@@ -39,7 +39,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from gaitscope.data import Camera, CameraRig, Keypoints2D, Motion
 from gaitscope.errors import InvalidInput
@@ -144,6 +143,8 @@ def _ar1(white: np.ndarray, phi: float, axis: int = 1) -> np.ndarray:
     first = [slice(None)] * white.ndim
     first[axis] = 0
     x[tuple(first)] /= s  # so the first sample is already unit-variance
+    from scipy.signal import lfilter  # slow to import: on use
+
     return lfilter([s], [1.0, -phi], x, axis=axis)
 
 

@@ -1,83 +1,132 @@
-"""Each seed's laboratory as one call, and a writer that puts a scene on disk.
+"""Each laboratory as one call, and a writer that puts a scene on disk.
 
+- :func:`marker_lab` — a marker-based motion-capture lab: a walk with Plug-in-Gait
+  markers and the subject's static trial, exported as C3D (and TRC, CSV, MOT);
 - :func:`stereo_lab` — seed 002: two (or more) webcams beside the walkway, skin
   markers, the marked rod, the dropped object, unsynchronised cameras;
+- :func:`markerless_lab` — four calibrated video cameras around the walk and a 2D pose
+  detector's keypoints per camera (OpenPose JSON), no markers;
 - :func:`rgbd_robot` — seed 001: one RGB-D camera on a robot following the subject
   across a 2 m × 3 m area (or a static camera);
 - :func:`walkway_lab` — seed 000: a pressure walkway and one camera facing it;
 - :func:`gaitscope.sim.cohort.cohort` — seed 001's 16 × 6 × 8 recognition cohort.
 
 Each returns a :class:`Scene`: the true :class:`~gaitscope.data.Trial` plus every
-sensor's rendering with its own truth.  :func:`write_scene` writes the motion as C3D
-and TRC, cameras as calibration TOML, pixel tracks as OpenPose JSON and NPZ, images
-as PNG, depth as 16-bit PNG and pressure as Tekscan-style ASCII.
+sensor's rendering with its own truth.  :func:`write_scene` writes it as the lab's own
+files (:mod:`gaitscope.sim._scene_files`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
-import os
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from gaitscope import io
-from gaitscope.data import CameraRig, Motion, Trial
+from gaitscope.data import Motion, Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.io.depth import write_depth_png
-from gaitscope.io.files import atomic_path
-from gaitscope.io.tracks import write_tracks
-from gaitscope.io.video import write_image_sequence
 from gaitscope.sim import cameras, rgbd
 from gaitscope.sim import walkway as ww
-from gaitscope.sim.anthropometry import random_body
+from gaitscope.sim._scene_files import Scene, write_scene
+from gaitscope.sim.anthropometry import Body, make_body, random_body
 from gaitscope.sim.cameras import smooth_at
 from gaitscope.sim.cohort import AREA_M
 from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.patterns import PATTERNS, random_style
-from gaitscope.sim.subject_walk import simulate_walk
+from gaitscope.sim.subject_walk import simulate_walk, static_trial
 from gaitscope.sim.targets import checkerboard_views, shared_board_views
 
-__all__ = ["Scene", "SCENES", "stereo_lab", "rgbd_robot", "walkway_lab", "write_scene",
-           "make_scene"]
+__all__ = ["Scene", "SCENES", "marker_lab", "stereo_lab", "markerless_lab", "rgbd_robot",
+           "walkway_lab", "write_scene", "make_scene"]
 
 
-@dataclass
-class Scene:
-    """A simulated recording: the truth and what each sensor saw.
-
-    Attributes
-    ----------
-    name
-        ``"stereo"``, ``"rgbd"`` or ``"walkway"``.
-    trial
-        The ground-truth trial (motion, angles, events, subject, label).
-    sensors
-        Renderings by sensor, e.g. ``{"rig": CameraRig, "markers": TrialView, …}``.
-    """
-
-    name: str
-    trial: Trial
-    sensors: dict[str, Any] = field(default_factory=dict)
-
-
-def _subject_trial(rng: np.random.Generator, pattern: str, *, duration_s: float,
-                   rate_hz: float, heading_rad: float = 0.0,
-                   start_xy: tuple[float, float] = (0.0, 0.0)) -> Trial:
+def _subject_walk(rng: np.random.Generator, pattern: str, *, duration_s: float,
+                  rate_hz: float, heading_rad: float = 0.0,
+                  start_xy: tuple[float, float] = (0.0, 0.0)) -> tuple[Trial, Body]:
+    """A random subject walking ``pattern`` in its own style, and the subject's body."""
     if pattern not in PATTERNS:
         raise InvalidInput(f"unknown gait pattern {pattern!r}; known: {', '.join(PATTERNS)}",
                            source="sim.scenes", field="pattern")
     body = random_body(rng, subject_id="S01")
     style = random_style(rng, pattern)
-    return simulate_walk(body, pattern, style, duration_s=duration_s, rate_hz=rate_hz,
-                         heading_rad=heading_rad, start_xy=start_xy,
-                         start_phase=float(rng.uniform()), rng=rng)
+    trial = simulate_walk(body, pattern, style, duration_s=duration_s, rate_hz=rate_hz,
+                          heading_rad=heading_rad, start_xy=start_xy,
+                          start_phase=float(rng.uniform()), rng=rng)
+    return trial, body
+
+
+def _subject_trial(rng: np.random.Generator, pattern: str, **options: Any) -> Trial:
+    return _subject_walk(rng, pattern, **options)[0]
+
+
+def marker_lab(*, seed: int = 0, pattern: str = "normal", mean_subject: bool = True,
+               height_m: float = 1.75, mass_kg: float = 70.0, duration_s: float = 4.0,
+               rate_hz: float = 100.0) -> Scene:
+    """A marker-based motion-capture lab's session: a walk along +x with the
+    Plug-in-Gait markers (and the true joint centres and angles), and the subject's
+    static trial.
+
+    Parameters
+    ----------
+    seed
+        The random subject and style when not ``mean_subject``.
+    pattern
+        Gait pattern.
+    mean_subject, height_m, mass_kg
+        The mean subject of that height and mass (Winter's proportions) walking the
+        normal mean style, with no variability (``seed`` then plays no part); else a
+        random subject.
+    duration_s, rate_hz
+        The recording.
+
+    Returns
+    -------
+    Scene
+        ``sensors``: ``recording`` (the walk as the motion-capture system exports it:
+        ``walk.c3d``, with TRC, CSV and MOT exports) and ``static`` (``static.c3d``).
+    """
+    if mean_subject:
+        body = make_body(height_m, mass_kg, subject_id="demo01")
+        trial = simulate_walk(body, pattern, duration_s=duration_s, rate_hz=rate_hz)
+    else:
+        trial, body = _subject_walk(np.random.default_rng(seed), pattern,
+                                    duration_s=duration_s, rate_hz=rate_hz)
+    return Scene("analysis", trial, {"recording": trial,
+                                     "static": static_trial(body, rate_hz=rate_hz)})
+
+
+def markerless_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 4,
+                   duration_s: float = 4.0, rate_hz: float = 50.0, distance_m: float = 5.0,
+                   noise_frac: float = 0.015) -> Scene:
+    """A markerless lab: ``n_cameras`` synchronised video cameras on a 90° arc
+    ``distance_m`` beside the walk (:func:`~gaitscope.sim.cameras.stereo_rig`), and a
+    simulated 2D pose detector (OpenPose BODY_25: noise, dropouts, left/right swaps,
+    :func:`~gaitscope.sim.detector.detect_keypoints`) in each.
+
+    Parameters
+    ----------
+    seed, pattern
+        Subject and gait pattern.
+    n_cameras, distance_m
+        The rig.
+    duration_s, rate_hz
+        The recording (every camera at ``rate_hz``).
+    noise_frac
+        The detector's noise as a fraction of the person's image height.
+
+    Returns
+    -------
+    Scene
+        ``sensors``: ``rig`` (the calibrated cameras, ``cam0`` …) and
+        ``camera_keypoints`` (``(cameras, frames, 25, 2)``, one OpenPose folder each).
+    """
+    rng = np.random.default_rng(seed)
+    trial = _subject_trial(rng, pattern, duration_s=duration_s, rate_hz=rate_hz,
+                           start_xy=(0.3, 0.0))
+    rig = cameras.stereo_rig(n_cameras=n_cameras, distance_m=distance_m, arc_deg=90.0, rng=rng)
+    kp, _ = detect_keypoints(trial.motion, rig, model="body25", rng=rng,
+                             noise_frac=noise_frac, height_m=trial.subject.height_m)
+    return Scene("markerless", trial, {"rig": rig, "camera_keypoints": kp})
 
 
 def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
@@ -226,205 +275,16 @@ def walkway_lab(*, seed: int = 0, pattern: str = "normal", rate_hz: float = 50.0
                                     "camera_start_s": float(camera_start_s)})
 
 
-SCENES = {"stereo": stereo_lab, "rgbd": rgbd_robot, "walkway": walkway_lab}
+SCENES = {"analysis": marker_lab, "stereo": stereo_lab, "markerless": markerless_lab,
+          "rgbd": rgbd_robot, "walkway": walkway_lab}
+"""Every lab's scene by name (the lab names of :mod:`gaitscope.pipelines.labs`)."""
 
 
 def make_scene(name: str, **options: Any) -> Scene:
-    """The scene called ``name`` (``stereo``, ``rgbd``, ``walkway``)."""
+    """The scene called ``name`` (a key of :data:`SCENES`)."""
     if name not in SCENES:
         raise InvalidInput(f"unknown scene {name!r}; known: {', '.join(SCENES)}, cohort",
                            source="sim.scenes", field="scene")
     return SCENES[name](**options)
 
 
-def _npz(path: Path, **arrays: np.ndarray) -> None:
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(f, **arrays)
-
-
-def _write_poses(path: Path, R: np.ndarray, t: np.ndarray) -> None:
-    """World → camera poses as TUM ``groundtruth.txt`` rows (camera → world:
-    ``index tx ty tz qx qy qz qw``)."""
-    R_cw = np.swapaxes(R, 1, 2)
-    c = -np.einsum("fij,fj->fi", R_cw, t)
-    q = Rotation.from_matrix(R_cw).as_quat()
-    rows = ["# frame tx ty tz qx qy qz qw (camera -> world)"]
-    rows += [" ".join(f"{v:.9f}" for v in (k, *c[k], *q[k])) for k in range(len(R))]
-    with atomic_path(path) as tmp:
-        tmp.write_text("\n".join(rows) + "\n")
-
-
-def _put(path: Path, obj: Any) -> list[Path]:
-    """Write ``obj`` in the format its file name says (:func:`gaitscope.io.write`)."""
-    io.write(path, obj)
-    return [path]
-
-
-# -- one writer per sensor: (out_dir, sensors) -> the files and folders written ----------
-def _write_rig(out: Path, s: dict[str, Any]) -> list[Path]:
-    return _put(out / "calibration.toml", s["rig"])
-
-
-def _write_markers(out: Path, s: dict[str, Any]) -> list[Path]:
-    view = s["markers"]
-    write_tracks(out / "markers.npz", view.keypoints, truth_xy=view.truth_xy,
-                 times_s=view.times_s, offsets_s=view.offsets_s)
-    return [out / "markers.npz"]
-
-
-def _write_drop(out: Path, s: dict[str, Any]) -> list[Path]:
-    d = s["drop"]
-    write_tracks(out / "drop.npz", d.keypoints, truth_xy=d.truth_xy,
-                 offsets_s=d.offsets_s, release_s=np.array(d.release_s))
-    return [out / "drop.npz"]
-
-
-def _write_rod(out: Path, s: dict[str, Any]) -> list[Path]:
-    r = s["rod"]
-    _npz(out / "rod.npz", points_m=r.points_m, xy=r.xy, truth_xy=r.truth_xy)
-    return [out / "rod.npz"]
-
-
-def _write_marker_images(out: Path, s: dict[str, Any]) -> list[Path]:
-    images, truth = s["marker_images"]
-    folder = out / "marker_images"
-    write_image_sequence(folder, images)
-    _npz(out / "marker_images_truth.npz", truth_xy=truth)
-    return [folder, out / "marker_images_truth.npz"]
-
-
-def _write_checkerboards(out: Path, s: dict[str, Any]) -> list[Path]:
-    files = []
-    for name, views in s["checkerboard"].items():
-        folder = out / "calibration" / "intrinsic" / name
-        folder.mkdir(parents=True, exist_ok=True)
-        for k, view in enumerate(views):
-            cv2.imwrite(str(folder / f"{k:03d}.png"), view.image)
-        _npz(folder / "truth.npz", corners_px=np.stack([v.corners_px for v in views]),
-             R=np.stack([v.R for v in views]), t=np.stack([v.t for v in views]))
-        files.append(folder)
-    return files
-
-
-def _write_extrinsic(out: Path, s: dict[str, Any]) -> list[Path]:
-    files = []
-    for c, cam in enumerate(s["rig"]):
-        folder = out / "calibration" / "extrinsic" / cam.name
-        folder.mkdir(parents=True, exist_ok=True)
-        for k, view in enumerate(s["extrinsic"]):
-            if view.images[c] is not None:
-                cv2.imwrite(str(folder / f"{k:03d}.png"), view.images[c])
-        files.append(folder)
-    _npz(out / "calibration" / "extrinsic" / "truth.npz",
-         corners_px=np.stack([v.corners_px for v in s["extrinsic"]]),
-         R_w=np.stack([v.R_w for v in s["extrinsic"]]),
-         t_w=np.stack([v.t_w for v in s["extrinsic"]]))
-    return files
-
-
-def _write_rod_images(out: Path, s: dict[str, Any]) -> list[Path]:
-    if s["rod"].images is None:
-        return []
-    folder = out / "calibration" / "rod"
-    folder.mkdir(parents=True, exist_ok=True)
-    for cam, image in zip(s["rig"], s["rod"].images, strict=True):
-        cv2.imwrite(str(folder / f"{cam.name}.png"), image)
-    return [folder]
-
-
-def _write_rgbd(out: Path, s: dict[str, Any]) -> list[Path]:
-    seq = s["rgbd"]
-    (out / "rgb").mkdir(exist_ok=True)
-    (out / "depth").mkdir(exist_ok=True)
-    for k in range(len(seq.color)):
-        cv2.imwrite(str(out / "rgb" / f"{k:06d}.png"), seq.color[k])
-        write_depth_png(out / "depth" / f"{k:06d}.png", seq.depth_m[k])
-    _npz(out / "rgbd_truth.npz", R_world_to_camera=seq.path.R, t_world_to_camera=seq.path.t,
-         depth_true_m=seq.depth_true_m, body_mask=seq.body_mask,
-         joints_camera_m=seq.joints.positions, joint_names=np.array(seq.joints.names),
-         K=seq.camera.K)
-    files = [out / "rgb", out / "depth", out / "rgbd_truth.npz"]
-    files += _put(out / "camera.toml", CameraRig((seq.camera.camera((np.eye(3), np.zeros(3))),)))
-    files += _put(out / "keypoints", s["keypoints"])
-    if "survey" in s:
-        files += _write_survey(out / "map_frames", s["survey"])
-    return files
-
-
-def _write_survey(folder: Path, survey: tuple[np.ndarray, ...]) -> list[Path]:
-    """The empty room's frames and their poses (what the room's map is built from)."""
-    color, depth, R, t = survey
-    (folder / "rgb").mkdir(parents=True, exist_ok=True)
-    (folder / "depth").mkdir(exist_ok=True)
-    for k in range(len(color)):
-        cv2.imwrite(str(folder / "rgb" / f"{k:06d}.png"), color[k])
-        write_depth_png(folder / "depth" / f"{k:06d}.png", depth[k])
-    _write_poses(folder / "poses.txt", R, t)
-    return [folder]
-
-
-def _write_pressure(out: Path, s: dict[str, Any]) -> list[Path]:
-    return _put(out / "pressure.asf", s["pressure"])
-
-
-def _write_camera(out: Path, s: dict[str, Any]) -> list[Path]:
-    if "rgbd" in s:                      # the RGB-D writer writes its own camera
-        return []
-    return _put(out / "camera.toml", CameraRig((s["camera"],)))
-
-
-def _write_corners(out: Path, s: dict[str, Any]) -> list[Path]:
-    corners = np.asarray(s["corners"], dtype=float)
-    text = json.dumps({name: corners[i].tolist() for i, name in enumerate("abcd")}, indent=1)
-    with atomic_path(out / "frame_corners.json") as tmp:
-        tmp.write_text(text)
-    return [out / "frame_corners.json"]
-
-
-def _write_walkway_keypoints(out: Path, s: dict[str, Any]) -> list[Path]:
-    if "keypoints" not in s:
-        return []
-    return _put(out / "keypoints", s["keypoints"])
-
-
-def _write_pressure_truth(out: Path, s: dict[str, Any]) -> list[Path]:
-    truth = s["pressure_truth"]
-    _npz(out / "pressure_truth.npz", times_s=truth.times_s, force_n=truth.force_n,
-         camera_start_s=s.get("camera_start_s", np.nan),
-         cop_m=truth.cop_m, equal_load_s=truth.equal_load_s,
-         m_points_m=np.array([st.m_m for st in truth.steps]),
-         heel_points_m=np.array([st.heel_m for st in truth.steps]),
-         step_sides=np.array([st.side for st in truth.steps]))
-    return [out / "pressure_truth.npz"]
-
-
-_SENSOR_WRITERS: tuple[tuple[str, Callable[[Path, dict[str, Any]], list[Path]]], ...] = (
-    ("rig", _write_rig), ("markers", _write_markers), ("drop", _write_drop),
-    ("rod", _write_rod), ("marker_images", _write_marker_images),
-    ("checkerboard", _write_checkerboards), ("extrinsic", _write_extrinsic),
-    ("rod", _write_rod_images), ("rgbd", _write_rgbd), ("pressure", _write_pressure),
-    ("camera", _write_camera), ("corners", _write_corners),
-    ("pressure", _write_walkway_keypoints), ("pressure_truth", _write_pressure_truth),
-)
-"""``(sensor, writer)`` in writing order: a writer runs when its sensor is in
-``Scene.sensors``, and returns the files and folders it wrote."""
-
-
-def write_scene(scene: Scene, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write a scene's truth and renderings into ``out_dir``; returns the files written.
-
-    The truth goes to ``truth.c3d``, ``truth.trc`` and ``truth_angles.mot``; then each
-    sensor of ``scene.sensors`` is written by its writer, in a fixed order (calibration
-    TOML, tracks and truth NPZ, PNG images, 16-bit depth PNG, pressure ASCII, OpenPose
-    JSON keypoints).
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files = _put(out / "truth.c3d", scene.trial)
-    files += _put(out / "truth.trc", scene.trial.motion)
-    files += _put(out / "truth_angles.mot", scene.trial.angles)
-    for sensor, writer in _SENSOR_WRITERS:
-        if sensor in scene.sensors:
-            files += writer(out, scene.sensors)
-    return files

@@ -63,7 +63,6 @@ Sub-frame moments
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
@@ -157,6 +156,8 @@ def widest_feet_frames(distance_px: np.ndarray, *, rate_hz: float | None = None,
     n = k + 0.5 + a[k] / (a[k] - b[k])
     if min_prominence_px > 0 and len(k):
         filled = np.where(np.isfinite(d), d, -np.inf)
+        from scipy.signal import find_peaks  # slow to import: on use
+
         peaks, _ = find_peaks(filled, prominence=min_prominence_px)
         keep = np.isin(k + 1, peaks)
         n = n[keep]

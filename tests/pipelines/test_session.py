@@ -1,0 +1,85 @@
+"""Session files: a lab's steps in one TOML file, paths relative to it, every key checked;
+a lab's example runs as it is on the twin's session of that lab."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gaitscope.errors import InvalidInput
+from gaitscope.pipelines.labs import LABS
+from gaitscope.pipelines.session import example, read_session, run_session, session_options
+from gaitscope.pipelines.twin import simulate
+
+
+def test_steps_in_order_with_paths_relative_to_the_file(tmp_path):
+    (tmp_path / "lab").mkdir()
+    f = tmp_path / "lab" / "s.toml"
+    f.write_text('[calibrate]\nfolder = "calib"\nout = "rig.toml"\nsquare_mm = 25\n\n'
+                 '[[mocap]]\ncalibration = "rig.toml"\nkeypoints = ["k/a", "k/b"]\n'
+                 'rate_hz = 60\n\n[[mocap]]\ncalibration = "rig.toml"\ntracks = "t.npz"\n')
+    steps = read_session(f)
+    assert [s.setup.name for s in steps] == ["calibrate", "mocap", "mocap"]
+    assert steps[0].inputs == {"folder": tmp_path / "lab" / "calib"}
+    assert steps[0].out == tmp_path / "lab" / "rig.toml"
+    assert steps[0].options == {"square_mm": 25}
+    assert steps[1].inputs["keypoints"] == [tmp_path / "lab" / "k" / "a",
+                                           tmp_path / "lab" / "k" / "b"]
+    assert steps[2].out == tmp_path / "lab" / "mocap"           # the set-up's default
+    assert "#2" in steps[2].where
+
+
+@pytest.mark.parametrize("text,field", [
+    ("[walk]\ntrial = 'w.c3d'\n", "walk"),                       # no such set-up
+    ("[analyze]\ntrial = 'w.c3d'\ncutof_hz = 6\n", "cutof_hz"),  # no such key
+    ("[analyze]\ntrial = 'w.c3d'\ncutoff_hz = 'six'\n", "cutoff_hz"),
+    ("[analyze]\ntrial = 3\n", "trial"),
+])
+def test_bad_session_files_name_the_key(tmp_path, text, field):
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    with pytest.raises(InvalidInput) as e:
+        read_session(f)
+    assert e.value.field == field and "s.toml" in str(e.value)
+    f.write_text("[analyze\n")
+    with pytest.raises(InvalidInput, match="not a valid TOML"):
+        read_session(f)
+    f.write_text("# nothing\n")
+    with pytest.raises(InvalidInput, match="holds no step"):
+        read_session(f)
+
+
+def test_a_batch_takes_the_options_and_leaves_the_inputs(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[walkway]\npressure = "p.asf"\nside = "L"\nout = "o"\n')
+    assert session_options(f, "walkway") == ({"side": "L"}, ["pressure", "out"])
+    with pytest.raises(InvalidInput, match="one mocap step, found 0"):
+        session_options(f, "mocap")
+
+
+def test_every_labs_example_names_the_files_its_scene_writes():
+    from gaitscope.pipelines import SETUPS
+
+    for name, lab in LABS.items():
+        steps = read_session_text(example(name))
+        assert [s for s in steps] == [st.setup for st in lab.steps], name
+        for st in lab.steps:
+            assert set(st.inputs) <= {i.name for i in SETUPS[st.setup].inputs}
+            assert set(st.options) <= set(SETUPS[st.setup].defaults)
+
+
+def read_session_text(text: str) -> list[str]:
+    import tomllib
+
+    return list(tomllib.loads(text))
+
+
+def test_the_walkway_labs_example_runs_on_its_simulated_session(tmp_path):
+    _, files = simulate("walkway", tmp_path)
+    (tmp_path / "session.toml").write_text(example("walkway"))
+    (outcome,) = run_session(tmp_path / "session.toml")
+    doc = json.loads((tmp_path / "walkway" / "bones.json").read_text())
+    assert outcome.out == tmp_path / "walkway" and doc["t1_s"] == pytest.approx(0.137,
+                                                                               abs=0.005)
+    assert doc["bone_lengths_mm_least_squares"]["thigh"] > 300
