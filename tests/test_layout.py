@@ -135,3 +135,26 @@ def _package_of(mod: str) -> str:
 
 def _is_package(mod: str) -> bool:
     return (SRC.parent / Path(*mod.split(".")) / "__init__.py").is_file()
+
+
+def test_no_result_file_name_is_typed_twice():
+    """Outside the result format's own module, code names result files only through
+    its constants (docstrings and help may mention them)."""
+    from gaitscope.results import layout
+
+    names = {v for k, v in vars(layout).items() if k.isupper() and isinstance(v, str)
+             and "." in v}
+    found = []
+    for path in SRC.rglob("*.py"):
+        if path == SRC / "results" / "layout.py":
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        docstrings = {id(n.body[0].value) for n in ast.walk(tree)
+                      if isinstance(n, ast.Module | ast.ClassDef | ast.FunctionDef)
+                      and n.body and isinstance(n.body[0], ast.Expr)
+                      and isinstance(n.body[0].value, ast.Constant)}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and node.value in names \
+                    and id(node) not in docstrings:
+                found.append((_module(path), node.value))
+    assert len(names) >= 18 and found == []

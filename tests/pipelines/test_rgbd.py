@@ -8,18 +8,11 @@ import pytest
 
 from gaitscope.pipelines.rgbd import run_rgbd
 from gaitscope.rgbd import MapBuilder
-from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.scenes import rgbd_robot, write_scene
 from tests.cli.test_app import run
+from tests.rgbd.test_capture import exact_keypoints as _exact
 
 LOWER = tuple(f"{j}_{s}" for j in ("hip", "knee", "ankle", "heel", "toe") for s in "lr")
-
-
-def _exact(seq):
-    cam = seq.camera.camera((np.eye(3), np.zeros(3)))
-    kp, _ = detect_keypoints(seq.joints, cam, model="body25", rng=np.random.default_rng(0),
-                             noise_frac=0.0, dropout_fraction=0.0, swap_fraction=0.0)
-    return kp, cam
 
 
 def test_still_camera_levelled_on_the_floor():

@@ -83,3 +83,16 @@ def test_the_walkway_labs_example_runs_on_its_simulated_session(tmp_path):
     assert outcome.out == tmp_path / "walkway" and doc["t1_s"] == pytest.approx(0.137,
                                                                                abs=0.005)
     assert doc["bone_lengths_mm_least_squares"]["thigh"] > 300
+
+
+def test_the_markerless_labs_example_runs_on_its_simulated_session(tmp_path):
+    """Four synchronised cameras' OpenPose JSON: speed and cadence within 5 % of the
+    twin's (measured 2.8 % and 0.5 % on the demo's scene)."""
+    scene, _ = simulate("markerless", tmp_path, duration_s=3.0)
+    (tmp_path / "session.toml").write_text(example("markerless"))
+    (outcome,) = run_session(tmp_path / "session.toml")
+    p = outcome.result.analysis.parameters
+    assert p.speed_m_s == pytest.approx(scene.trial.meta["speed_m_s"], rel=0.05)
+    assert p.cadence_steps_min == pytest.approx(scene.trial.meta["cadence_steps_min"], rel=0.05)
+    quality = json.loads((tmp_path / "markerless" / "reconstruction.json").read_text())
+    assert quality["offsets_ms"] == [0.0, 0.0, 0.0, 0.0]        # synchronised: not refined

@@ -119,3 +119,5 @@ def test_legacy_folders_are_known_by_their_files(tmp_path):
     assert kind_of(tmp_path) is None
     assert find_trials(tmp_path) == sorted(tmp_path / k for k in
                                            ("analysis", "mocap", "rgbd", "walkway"))
+    (tmp_path / "demo_summary.json").write_text("{}")          # the old demo's folder
+    assert kind_of(tmp_path) == "session"

@@ -7,7 +7,8 @@ from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.scenes import rgbd_robot
 
 
-def _exact(seq):
+def exact_keypoints(seq):
+    """The twin's exact BODY_25 keypoints of an RGB-D sequence, and its colour camera."""
     cam = seq.camera.camera((np.eye(3), np.zeros(3)))
     kp, _ = detect_keypoints(seq.joints, cam, model="body25", rng=np.random.default_rng(0),
                              noise_frac=0.0, dropout_fraction=0.0, swap_fraction=0.0)
@@ -30,7 +31,7 @@ def test_capture_decodes_each_depth_frame_once(monkeypatch):
     from gaitscope.rgbd import stream
 
     seq = rgbd_robot(seed=0, moving=False, n_frames=3, image_size=(320, 240)).sensors["rgbd"]
-    kp, cam = _exact(seq)
+    kp, cam = exact_keypoints(seq)
     mm = np.rint(np.nan_to_num(seq.depth_m, nan=0.0) * 1000).astype(np.uint16)
     calls = []
 

@@ -99,3 +99,34 @@ def test_cohort_design_labels_and_determinism():
     d = pelvis[-1, :2] - pelvis[0, :2]
     assert np.degrees(np.arctan2(d[1], d[0])) == pytest.approx(np.degrees(np.arctan2(2, 3)),
                                                                abs=3.0)
+
+
+def test_marker_lab_is_a_vicon_style_session(tmp_path):
+    from gaitscope.sim.scenes import marker_lab
+
+    scene = marker_lab(duration_s=2.0)
+    files = {f.name for f in write_scene(scene, tmp_path)}
+    assert {"walk.c3d", "walk.trc", "walk.csv", "walk.mot", "static.c3d"} <= files
+    walk = io.read(tmp_path / "walk.c3d")
+    assert "LASI" in walk.motion.names or "asis_l" in walk.motion.names
+    np.testing.assert_allclose(walk.motion.positions, scene.trial.motion.positions, atol=1e-6)
+    static = io.read(tmp_path / "static.c3d")
+    # the static trial stands still: every marker moves less than 1 mm
+    spread = np.nanmax(np.ptp(static.motion.positions, axis=0))
+    assert spread < 1e-3 and static.subject.height_m == pytest.approx(1.75)
+    other = marker_lab(duration_s=2.0, mean_subject=False, seed=5)
+    assert other.trial.subject.height_m != pytest.approx(1.75, abs=1e-6)
+
+
+def test_markerless_lab_writes_one_openpose_folder_per_camera(tmp_path):
+    from gaitscope.sim.scenes import markerless_lab
+
+    scene = markerless_lab(seed=2, duration_s=1.0)
+    write_scene(scene, tmp_path)
+    kp = scene.sensors["camera_keypoints"]
+    assert kp.camera_names == ("cam0", "cam1", "cam2", "cam3") and kp.rate_hz == 50.0
+    back = io.read(tmp_path / "keypoints" / "cam2", rate_hz=50.0)
+    sent = kp.camera("cam2")
+    np.testing.assert_allclose(back.xy, sent.xy, atol=1e-6)     # JSON keeps the pixels
+    rig = io.read(tmp_path / "calibration.toml")
+    assert rig.names == kp.camera_names

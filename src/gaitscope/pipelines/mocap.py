@@ -58,8 +58,8 @@ from gaitscope.pipelines.setup import (
 from gaitscope.results import ResultFolder, calibration_brief, write_json
 from gaitscope.results.layout import RECONSTRUCTION_JSON, TRIAL_C3D, TRIAL_TRC
 
-__all__ = ["MocapResult", "reconstruct", "run_mocap", "run_mocap_people", "write_mocap",
-           "mocap_row", "STANDARD_GRAVITY", "SETUP"]
+__all__ = ["MocapResult", "drop_sync", "reconstruct", "run_mocap", "run_mocap_people",
+           "write_mocap", "mocap_row", "STANDARD_GRAVITY", "SETUP"]
 
 _SOURCE = "mocap"
 
@@ -116,6 +116,12 @@ def _check_tracks(tracks: Keypoints2D, rig: CameraRig, what: str) -> None:
                                source=what, field=name)
 
 
+def drop_sync(drop: Keypoints2D) -> DropSync:
+    """The dropped object's release and impact in every camera, and the cameras' start
+    offsets from them (seed 002 §5.1.4; :class:`~gaitscope.camera.DropSync` fitted)."""
+    return DropSync().fit(drop, drop.rate_hz)
+
+
 def reconstruct(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None = None,
                 offsets_s: np.ndarray | None = None, refine: bool | None = None,
                 max_reprojection_px: float | None = 3.0, noise_px: float = 0.3
@@ -153,7 +159,7 @@ def reconstruct(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None
         raise InvalidInput(f"{tracks.n_cameras} cameras of tracks but {len(rig)} in the rig",
                            source=_SOURCE, field="calibration")
     if drop is not None:
-        offsets = DropSync().fit(drop, drop.rate_hz).offsets_s_
+        offsets = drop_sync(drop).offsets_s_
     elif offsets_s is not None:
         offsets = np.asarray(offsets_s, dtype=float)
     else:
@@ -231,7 +237,7 @@ def run_mocap(tracks: Keypoints2D, rig: CameraRig, *, drop: Keypoints2D | None =
     gravity, gravity_sd_deg, tilt = np.full(3, np.nan), np.inf, 0.0
     if drop is not None:
         _check_tracks(drop, rig, "drop")
-        sync = DropSync().fit(drop, drop.rate_hz)
+        sync = drop_sync(drop)
         offsets_s = sync.offsets_s_
         gravity, gravity_sd_deg = gravity_from_drop(drop, rig, offsets_s,
                                                     float(sync.release_s_[0]),
@@ -417,7 +423,7 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]
     if "people" in data:
         drop = data["drop"]
         if drop is not None:
-            offsets = DropSync().fit(drop, drop.rate_hz).offsets_s_
+            offsets = drop_sync(drop).offsets_s_
         detections, names = data["people"]
         results = run_mocap_people(detections, names, data["rig"], rate_hz=options["rate_hz"],
                                    offsets_s=offsets, **common)

@@ -274,11 +274,7 @@ class Setup:
         """Every option, checked, the missing ones at their defaults; an unknown name
         raises :class:`InvalidInput` listing the known ones."""
         source = source or self.name
-        known = {o.name: o for o in self.options}
-        unknown = sorted(set(options) - set(known))
-        if unknown:
-            raise InvalidInput(f"unknown option(s) {', '.join(unknown)} for {self.name}; "
-                               f"known: {', '.join(known)}", source=source, field=unknown[0])
+        known = self._known("option", self.options, options, source)
         return {n: o.check(options[n], source) if n in options else o.default
                 for n, o in known.items()}
 
@@ -286,12 +282,19 @@ class Setup:
                      ) -> dict[str, Any]:
         """Every input as a path (or list of paths, or None), checked to exist."""
         source = source or self.name
-        known = {i.name: i for i in self.inputs}
-        unknown = sorted(set(inputs) - set(known))
-        if unknown:
-            raise InvalidInput(f"unknown input(s) {', '.join(unknown)} for {self.name}; "
-                               f"known: {', '.join(known)}", source=source, field=unknown[0])
+        known = self._known("input", self.inputs, inputs, source)
         return {n: i.check(inputs.get(n), source) for n, i in known.items()}
+
+    def _known(self, what: str, declared: Sequence[Input | Option],
+               given: Mapping[str, Any], source: str) -> dict[str, Any]:
+        """``declared`` by name; a name in ``given`` that is not declared raises
+        :class:`InvalidInput` listing the known ones."""
+        known = {d.name: d for d in declared}
+        unknown = sorted(set(given) - set(known))
+        if unknown:
+            raise InvalidInput(f"unknown {what}(s) {', '.join(unknown)} for {self.name}; "
+                               f"known: {', '.join(known)}", source=source, field=unknown[0])
+        return known
 
     def kind_for(self, options: Mapping[str, Any]) -> str | None:
         """The result kind written with ``options``."""

@@ -39,7 +39,8 @@ __all__ = ["SCHEMA_VERSION", "FORMAT", "MANIFEST", "ResultKind", "KINDS", "SESSI
            "ANGLES_CSV", "ANGLES_MOT", "ANALYSIS_C3D", "EVENTS_CSV", "PARAMETERS_JSON",
            "PARAMETERS_CSV", "cycles_csv", "TRIAL_C3D", "TRIAL_TRC", "RECONSTRUCTION_JSON",
            "JOINTS_C3D", "JOINTS_TRC", "RGBD_JSON", "QUALITY_JSON", "BONES_JSON",
-           "TWIN_CHECK_JSON", "BATCH_RECORD", "COHORT_CSV", "COHORT_PARQUET", "FAILURES_CSV",
+           "TWIN_CHECK_JSON", "LEGACY_DEMO_SUMMARY", "BATCH_RECORD", "COHORT_CSV",
+           "COHORT_PARQUET", "FAILURES_CSV",
            "calibration_report_path", "read_manifest", "kind_of", "is_result_dir",
            "find_trials"]
 
@@ -77,6 +78,9 @@ QUALITY_JSON = "quality.json"
 BONES_JSON = "bones.json"
 TWIN_CHECK_JSON = "twin_check.json"
 """The demo's accuracy against the digital twin's truth (rows of measured vs truth)."""
+LEGACY_DEMO_SUMMARY = "demo_summary.json"
+"""What the demo wrote before it ran every lab: a folder holding it is a gaitscope
+session (so a new demo may replace it)."""
 
 # -- a batch's output ------------------------------------------------------------------------
 BATCH_RECORD = "batch.json"
@@ -167,7 +171,7 @@ def kind_of(folder: str | os.PathLike[str]) -> str | None:
     for kind in KINDS.values():
         if (root / kind.marker).is_file():
             return kind.name
-    return None
+    return SESSION if (root / LEGACY_DEMO_SUMMARY).is_file() else None
 
 
 def is_result_dir(folder: str | os.PathLike[str]) -> bool:
