@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from gaitscope.camera._associate_frame import (
     Cluster,
@@ -65,6 +64,8 @@ class Track:
 
 def _assign(cost: np.ndarray, gate: float) -> list[tuple[int, int]]:
     """Hungarian assignment of ``cost (rows, cols)``, keeping pairs within ``gate``."""
+    from scipy.optimize import linear_sum_assignment  # slow to import: on use
+
     if cost.size == 0:
         return []
     rows, cols = linear_sum_assignment(np.where(np.isfinite(cost), cost, _BIG))

@@ -28,8 +28,6 @@ from collections.abc import Sequence
 
 import cv2
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.sparse import lil_matrix
 
 from gaitscope.data.camera import Camera, CameraRig
 from gaitscope.errors import CalibrationError, InvalidInput
@@ -303,6 +301,9 @@ class ExtrinsicCalibration:
 
     def _bundle_adjust(self, cams, R_c, t_c, R_w, t_w, obs, seen, obj):
         """Refine camera poses 1 … C−1 and all board poses; camera 0 stays fixed."""
+        from scipy.optimize import least_squares  # slow to import: on use
+        from scipy.sparse import lil_matrix
+
         n_cam, n_view = seen.shape
         views = np.flatnonzero(seen.any(axis=0))
         view_slot = {int(v): k for k, v in enumerate(views)}

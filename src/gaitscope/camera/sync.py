@@ -18,8 +18,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.optimize import least_squares, minimize_scalar
 
 from gaitscope.data import Keypoints2D
 from gaitscope.data.timeseries import resample_linear
@@ -169,6 +167,8 @@ def _drop_events(xy: np.ndarray, t0_s: float, rate_hz: float, hold_s: float,
     Returns the times ``(2,)`` (impact NaN when no rebound is seen), their covariance
     ``(2, 2)`` from the fit's Jacobian, and the RMS residual in pixels.
     """
+    from scipy.optimize import least_squares  # slow to import: on use
+
     valid = np.isfinite(xy).all(axis=1)
     if valid.sum() < _MIN_TRACK_FRAMES:
         raise InvalidInput(f"the object's track has {int(valid.sum())} valid frames, need at "
@@ -223,6 +223,7 @@ def _drop_events(xy: np.ndarray, t0_s: float, rate_hz: float, hold_s: float,
 def _release_fit(t: np.ndarray, v: np.ndarray, t_late: float,
                  rate_hz: float) -> tuple[float, float, float]:
     """Fit ``v = p0 + a·max(t − t_release, 0)²``; returns ``(t_release, p0, a)``."""
+    from scipy.optimize import minimize_scalar  # slow to import: on use
 
     def cost(tr: float) -> float:
         return _fall_fit(t, v, tr)[0]
@@ -269,6 +270,8 @@ def _interp_cubic(values: np.ndarray, new_x: np.ndarray) -> np.ndarray:
 
     NaN-aware: a new sample is NaN unless the four samples around it are all valid.
     """
+    from scipy.interpolate import CubicSpline  # slow to import: on use
+
     n, m = values.shape
     out = np.full((new_x.size, m), np.nan)
     base = np.floor(new_x).astype(int)
@@ -389,6 +392,8 @@ def _resample_cubic(values: np.ndarray, times_s: np.ndarray, new_times_s: np.nda
     linearly, single samples kept only at their own time; anything else is NaN.
     Columns sharing a NaN pattern are solved together.
     """
+    from scipy.interpolate import CubicSpline  # slow to import: on use
+
     v = np.asarray(values, dtype=float)
     t = np.asarray(times_s, dtype=float)
     tn = np.asarray(new_times_s, dtype=float)

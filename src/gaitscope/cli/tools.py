@@ -141,7 +141,7 @@ def demo(
                           on_lab=lambda name: status.update(f"demo: the {name} lab…"))
     for name, rows in result.rows.items():
         table = Table(title=f"{name} — {result.titles[name]}", title_justify="left")
-        for col in ("quantity", "measured", "truth", "error"):
+        for col in ("quantity", "measured", "truth", "error or note"):
             table.add_column(col, justify="left" if col == "quantity" else "right")
         for row in rows:
             table.add_row(*(Text(c) for c in row))

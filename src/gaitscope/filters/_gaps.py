@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Generic, Literal
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
 
 from gaitscope.errors import InvalidInput
 from gaitscope.filters._common import Data, mask_groups, true_runs, unwrap
@@ -115,6 +114,9 @@ def fill_gaps(data: Data, /, *, max_gap_s: float = 0.1, rate_hz: float | None = 
 
 
 def _interpolator(method: str, t: np.ndarray, y: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    # scipy.interpolate takes ~1 s to import: on use, so that the command line starts quickly
+    from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
+
     if method == "cubic" and t.size >= 3:
         return CubicSpline(t, y, axis=0, bc_type="not-a-knot")
     if method == "pchip" and t.size >= 3:

@@ -6,7 +6,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from gaitscope.data.pressure import Pressure
 from gaitscope.data.trial import Trial
@@ -121,6 +120,8 @@ class ContactEvents:
         return out
 
     def _from_pressure(self, p: Pressure, trial: Trial | None) -> list[_Contact]:
+        from scipy import ndimage  # slow to import (~0.5 s): on use
+
         loaded = np.nan_to_num(p.kpa, nan=0.0) > self.threshold_kpa
         labels, n = ndimage.label(loaded, structure=np.ones((3, 3, 3), bool))
         if n == 0:

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
@@ -89,6 +88,8 @@ def poses_from_tum_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World → camera ``R (F, 3, 3)``, ``t (F, 3)`` from TUM rows ``(F, 8)``
     (``id tx ty tz qx qy qz qw``: the camera's position and orientation in the world,
     scalar-last unit quaternion)."""
+    from scipy.spatial.transform import Rotation  # slow to import (~0.7 s): on use
+
     R_cw = Rotation.from_quat(rows[:, 4:8]).as_matrix()
     R = np.swapaxes(R_cw, 1, 2)
     return R, -np.einsum("fij,fj->fi", R, rows[:, 1:4])
@@ -98,6 +99,8 @@ def tum_rows(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """TUM rows ``(F, 8)`` (``frame tx ty tz qx qy qz qw``, camera → world) of world →
     camera poses ``R (F, 3, 3)``, ``t (F, 3)``; the inverse of
     :func:`poses_from_tum_rows`."""
+    from scipy.spatial.transform import Rotation  # slow to import (~0.7 s): on use
+
     R_cw = np.swapaxes(R, 1, 2)
     centre = -np.einsum("fij,fj->fi", R_cw, t)
     return np.column_stack([np.arange(len(R)), centre, Rotation.from_matrix(R_cw).as_quat()])

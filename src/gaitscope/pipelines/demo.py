@@ -88,9 +88,10 @@ class _Check:
         self.rows.append((name, f"{value:{fmt}} {unit}", f"{true:{fmt}} {unit}",
                           f"{err:.2f} %"))
 
-    def error(self, name: str, key: str, value: float, text: str, truth: str = "0") -> None:
+    def error(self, name: str, key: str, value: float, text: str, note: str = "") -> None:
+        """A row whose measured value is itself an error (the truth is 0)."""
         self.values[key] = float(value)
-        self.rows.append((name, text, truth, ""))
+        self.rows.append((name, text, "0", note))
 
 
 def _analysis_of(outcome: Outcome) -> Any:
@@ -142,8 +143,8 @@ def _point_rmse(check: _Check, est: Motion, truth: Motion, t_truth: np.ndarray,
         return
     median, rmse = float(np.median(e)), float(np.sqrt(np.mean(e ** 2)))
     check.values["points_rmse_mm"] = rmse
-    check.error(label + (" (rigidly aligned)" if align else ""), "points_median_mm", median,
-                f"{median:.1f} mm median", f"RMSE {rmse:.1f} mm, {len(names)} points")
+    check.error(f"{label} error" + (" (rigidly aligned)" if align else ""), "points_median_mm",
+                median, f"{median:.1f} mm median", f"RMSE {rmse:.1f} mm, {len(names)} points")
 
 
 # -- the labs' checks ----------------------------------------------------------------------
@@ -156,10 +157,10 @@ def _check_analysis(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check
         motion = other.motion if isinstance(other, Trial) else other
         err = float(np.nanmax(np.abs(motion.positions - truth.motion.positions)))
         check.error(f"{fmt.upper()} round trip", f"{fmt}_round_trip_m", err,
-                    f"{err * 1e3:.2g} mm", "0")
+                    f"{err * 1e3:.2g} mm", "max |Δ|")
     mot = io.read(folder / "walk.mot")
     ang = float(np.nanmax(np.abs(mot.select(truth.angles.names).deg - truth.angles.deg)))
-    check.error("MOT round trip", "mot_round_trip_deg", ang, f"{ang:.2g}°", "0")
+    check.error("MOT round trip", "mot_round_trip_deg", ang, f"{ang:.2g}°", "max |Δ|")
     exact = np.array_equal(back.events.time_s, np.float32(truth.events.time_s).astype(float))
     check.rows.append(("C3D events", str(len(back.events)), str(len(truth.events)),
                        "exact" if exact else "changed"))
@@ -173,13 +174,15 @@ def _check_analysis(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check
         wrong = match.missed[kind] + match.false[kind]
         check.error(f"{label} (median |Δ|)", f"{kind}_median_ms", match.median_abs_ms(kind),
                     f"{match.median_abs_ms(kind):.1f} ms",
-                    "0" if not wrong else f"{wrong} missed or false")
+                    "all found" if not wrong else f"{wrong} missed or false")
     _angle_rows(check, analysis.trial.angles, truth.angles, ("knee_flexion_r",
                                                              "hip_flexion_r"),
                 analysis.trial.angles.times_s, "Plug-in Gait")
     if "L" in analysis.gps:
         gps = float(analysis.gps["L"][0])
-        check.error("Gait Profile Score (L)", "gps_l_deg", gps, f"{gps:.2f}°", "≈ 0")
+        check.values["gps_l_deg"] = gps
+        check.rows.append(("Gait Profile Score (L)", f"{gps:.2f}°", "≈ 0",
+                           "the twin walks the normal mean"))
     for seg, (a, b) in (("thigh_r", ("hip_r", "knee_r")), ("shank_r", ("knee_r", "ankle_r"))):
         length = float(np.nanmean(np.linalg.norm(back.motion[b] - back.motion[a], axis=1)))
         check.relative(f"{seg.split('_')[0]} length (R)", f"{seg}_m", length,
@@ -257,7 +260,8 @@ def _check_walkway(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
     check = _Check()
     r = outcomes[-1].result
     t1 = (r.t1_s - scene.sensors["camera_start_s"]) * 1e3
-    check.error("camera clock T1", "t1_ms", abs(t1), f"{t1:+.1f} ms")
+    check.error("camera clock T1", "t1_ms", abs(t1), f"{t1:+.1f} ms",
+                "the camera's first frame on the walkway's clock")
     motion = scene.trial.motion
     pairs = {"thigh": ("hip", "knee"), "shank": ("knee", "ankle"), "foot": ("ankle", "toe"),
              "upper_arm": ("shoulder", "elbow"), "forearm": ("elbow", "wrist")}

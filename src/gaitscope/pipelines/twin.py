@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from gaitscope import io
 from gaitscope.camera.triangulate import triangulate
@@ -111,7 +110,8 @@ def cohort_walk(twin: Mapping[str, Any]) -> dict[str, Trial]:
             pelvis = m.positions[:, m.index("mid_hip"), :2]
             ok = np.isfinite(pelvis).all(axis=1)
             d = pelvis[ok][-1] - pelvis[ok][0]
-            R = Rotation.from_euler("z", -np.arctan2(d[1], d[0])).as_matrix()
+            c, s = np.cos(np.arctan2(d[1], d[0])), np.sin(np.arctan2(d[1], d[0]))
+            R = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])   # about z, by −heading
             return {"trial": item.trial.replace(motion=m.transform(R, np.zeros(3))),
                     "static": static_trial(item.body, rate_hz=m.rate_hz)}
     raise InvalidInput("the twin cohort has no such trial", source="batch twin",

@@ -4,7 +4,6 @@ alignment (Horn/Umeyama) and relative pose error (Sturm et al. 2012)."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from gaitscope.errors import InvalidInput
 from gaitscope.rgbd._features import rotation_angle_deg
@@ -23,6 +22,8 @@ def align_rigid(est_m: np.ndarray, ref_m: np.ndarray) -> tuple[np.ndarray, np.nd
         raise InvalidInput(f"need ≥ 3 common finite positions, got {int(ok.sum())}",
                            source="align_rigid", field="est_m")
     ca, cb = a[ok].mean(axis=0), b[ok].mean(axis=0)
+    from scipy.spatial.transform import Rotation  # slow to import (~0.5 s): on use
+
     rot = Rotation.align_vectors(b[ok] - cb, a[ok] - ca)[0].as_matrix()
     return rot, cb - rot @ ca
 

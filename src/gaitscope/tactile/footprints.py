@@ -49,7 +49,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from gaitscope.data import Pressure
 from gaitscope.errors import InvalidInput
@@ -223,6 +222,8 @@ class FootprintAnalysis:
             Not a Pressure, under 2 frames, too many NaN readings, bad parameters or
             no footprint found.
         """
+        from scipy import ndimage  # slow to import (~0.5 s): on use
+
         kpa, edges, off = self._check(pressure)
         n, rows, cols = kpa.shape
         pitch = np.asarray(pressure.pitch_m, float)
