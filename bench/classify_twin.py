@@ -2,7 +2,7 @@
 
 The twin cohort (16 subjects × 6 patterns × 8 repeats, :func:`gaitscope.sim.cohort.cohort`)
 gives two feature sets: **GT** (true joints, true events) and **EST** (the markerless
-multi-camera path of :mod:`gaitscope.classify.est`: detector model, 4 cameras,
+multi-camera path of :func:`gaitscope.pipelines.twin.twin_est_motion`: detector model, 4 cameras,
 triangulation, Butterworth; events by Zeni).  Features are cached in ``--cache``
 (default ``$TMPDIR/gaitscope_classify``, never the repository) and so are finished
 results, so an interrupted run resumes.
