@@ -181,3 +181,12 @@ def test_bad_walkway_corners_fail_once_naming_the_file(scene_root, tmp_path):
     result = run_batch([job], tmp_path / "out", serial=True, retries=3)
     (bad,) = result.failed
     assert bad.error.startswith("InvalidInput") and "frame_corners.json: corners" in bad.error
+
+
+def test_earlier_results_inside_the_data_are_not_new_trials(cohort_master, tmp_path):
+    data = Path(shutil.copytree(cohort_master, tmp_path / "data"))
+    (data / CORRUPT).unlink()
+    first = discover_trials(data, "analyze")
+    run_batch(first, data / "batch1", serial=True, table=False)
+    again = discover_trials(data, "analyze")
+    assert [j.trial_id for j in again] == [j.trial_id for j in first]   # not analysis.c3d

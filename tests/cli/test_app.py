@@ -239,3 +239,28 @@ def test_run_a_labs_session_file(tmp_path, capsys):
     assert code == 2 and "bad.toml [analyze]: flat_foot: expected bool" in err
     code, _, err = run(["run", "--example", "moon"], capsys)
     assert code == 2 and "unknown lab or set-up" in err
+
+
+def test_outputs_are_checked_before_the_work(tmp_path, capsys):
+    """A file output of the wrong kind, or a folder output that is a user's folder, is
+    refused at once (the calibration is not run first)."""
+    import time
+
+    (tmp_path / "calib" / "intrinsic").mkdir(parents=True)
+    t0 = time.perf_counter()
+    code, _, err = run(["calibrate", str(tmp_path / "calib"), "--out", str(tmp_path / "rig")],
+                       capsys)
+    assert code == 2 and "expected a .toml file name" in err
+    assert time.perf_counter() - t0 < 5 and not (tmp_path / "rig").exists()
+
+
+def test_square_brackets_in_names_are_shown(tmp_path, capsys, trial):
+    src = tmp_path / "walk[b].c3d"
+    io.write(src, trial)
+    code, out, err = run(["analyze", str(src), "--out", str(tmp_path / "o[1]")], capsys)
+    assert code in (0, None), err
+    assert "walk[b].c3d" in out and "o[1]" in out
+    code, _, err = run(["analyze", str(src), "--measure", "marker_diameter=40"], capsys)
+    assert code == 2 and "measure: marker_diameter" in err
+    code, _, err = run(["analyze", str(src), "--marker-diameter-mm", "0"], capsys)
+    assert code == 2 and "marker_diameter_mm" in err

@@ -96,3 +96,32 @@ def test_the_markerless_labs_example_runs_on_its_simulated_session(tmp_path):
     assert p.cadence_steps_min == pytest.approx(scene.trial.meta["cadence_steps_min"], rel=0.05)
     quality = json.loads((tmp_path / "markerless" / "reconstruction.json").read_text())
     assert quality["offsets_ms"] == [0.0, 0.0, 0.0, 0.0]        # synchronised: not refined
+
+
+def test_a_session_is_checked_whole_before_anything_runs(tmp_path):
+    """Step 2 reads a file that nothing writes, or writes over a user's folder: the
+    session stops before step 1 has written anything."""
+    simulate("walkway", tmp_path)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "data.txt").write_text("x")
+    good = example("walkway").replace('out = "walkway"', 'out = "w1"')
+    for second, field in (('[[walkway]]\npressure = "nope.asf"\ncamera = "camera.toml"\n'
+                           'corners = "frame_corners.json"\nkeypoints = "keypoints"\n',
+                           "pressure"),
+                          ('[[walkway]]\npressure = "pressure.asf"\ncamera = "camera.toml"\n'
+                           'corners = "frame_corners.json"\nkeypoints = "keypoints"\n'
+                           'out = "mine"\n', "out")):
+        text = good.replace("[walkway]", "[[walkway]]") + "\n" + second
+        (tmp_path / "s.toml").write_text(text)
+        with pytest.raises(InvalidInput) as e:
+            run_session(tmp_path / "s.toml")
+        assert e.value.field == field and "[walkway] #2" in str(e.value)
+        assert not (tmp_path / "w1").exists()
+
+
+def test_a_calibrations_report_path_is_relative_to_the_session(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[calibrate]\nfolder = "calib"\nreport = "checks/rig.json"\n')
+    (step,) = read_session(f)
+    assert step.options["report"] == str(tmp_path / "checks" / "rig.json")

@@ -3,6 +3,7 @@
 import json
 import shutil
 from html.parser import HTMLParser
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -334,3 +335,18 @@ def test_mocap_reconstruction_facts(analysis_dir, tmp_path):
     assert _Page(html).articles == ["mocap"]
     for text in ("cam0, cam1", "0.0, 12.5", "0.61", "1.93", "9.790", "coverage below 80 %: hip_l"):
         assert text in html, text
+
+
+def test_a_result_with_a_side_not_measured_is_reported(analysis_dir, tmp_path):
+    """Values not measured are null in parameters.json (strict JSON): the report says
+    "not available" for them and draws what it can."""
+    out = Path(shutil.copytree(analysis_dir, tmp_path / "one_side"))
+    doc = json.loads((out / "parameters.json").read_text())
+    for k in list(doc["parameters"]):
+        if k.endswith(("_L_mean", "_L_sd")):
+            doc["parameters"][k] = None
+    (out / "parameters.json").write_text(json.dumps(doc))
+    (out / "events.csv").unlink()
+    html = build_report(out)
+    page = _Page(html)
+    assert page.keys["stance_pct_L_mean"] == "–" and page.keys["stance_pct_R_mean"] != "–"

@@ -62,7 +62,7 @@ def test_a_folder_that_is_not_gaitscopes_is_refused(tmp_path):
     (mine / "subject.c3d").write_bytes(b"precious")
     with pytest.raises(InvalidInput) as e, ResultFolder(mine, "analysis"):
         pass
-    assert e.value.field == "out" and "not gaitscope results" in str(e.value)
+    assert e.value.field == "out" and "not gaitscope's results" in str(e.value)
     assert (mine / "subject.c3d").read_bytes() == b"precious"
     (tmp_path / "file").write_text("x")
     with pytest.raises(InvalidInput, match="not a folder"), ResultFolder(tmp_path / "file",
@@ -121,3 +121,35 @@ def test_legacy_folders_are_known_by_their_files(tmp_path):
                                            ("analysis", "mocap", "rgbd", "walkway"))
     (tmp_path / "demo_summary.json").write_text("{}")          # the old demo's folder
     assert kind_of(tmp_path) == "session"
+
+
+def test_a_folder_with_a_users_file_beside_results_is_not_gaitscopes(tmp_path):
+    """A folder holding a result file's name *and* anything else is refused: gaitscope
+    never deletes a user's file (and one added to a result folder is kept, too)."""
+    user = tmp_path / "u"
+    user.mkdir()
+    (user / "parameters.json").write_text("{}")
+    (user / "thesis.docx").write_text("years of work")
+    with pytest.raises(InvalidInput, match="not gaitscope's"), ResultFolder(user, "analysis"):
+        pass
+    assert (user / "thesis.docx").read_text() == "years of work"
+    with ResultFolder(tmp_path / "r", "analysis") as f:
+        (f.path / "parameters.json").write_text("{}")
+    (tmp_path / "r" / "notes.txt").write_text("mine")          # added after publishing
+    with pytest.raises(InvalidInput, match="not gaitscope's"), ResultFolder(tmp_path / "r",
+                                                                            "analysis"):
+        pass
+    assert (tmp_path / "r" / "notes.txt").is_file()
+
+
+def test_relative_targets_and_the_current_folder(tmp_path, monkeypatch):
+    (tmp_path / "work").mkdir()
+    monkeypatch.chdir(tmp_path / "work")
+    for _ in range(2):                                         # published, then replaced
+        with ResultFolder("../o1", "analysis") as f:
+            (f.path / "parameters.json").write_text("{}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o1", "work"]
+    monkeypatch.chdir(tmp_path / "o1")
+    with pytest.raises(InvalidInput, match="current folder"), ResultFolder(".", "analysis"):
+        pass
+    assert _leftovers(tmp_path) == [] and kind_of(tmp_path / "o1") == "analysis"

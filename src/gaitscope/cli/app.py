@@ -7,6 +7,7 @@ nothing else ever prints a traceback (set ``GAITSCOPE_DEBUG=1`` to see one).
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from collections.abc import Iterable
 from pathlib import Path
@@ -43,7 +44,7 @@ def help_text(text: str) -> str:
 def show_summary(summary: Summary) -> None:
     """Print a run's summary: its tables, its lines, its notes highlighted."""
     for t in summary.tables:
-        table = Table(title=t.title, title_justify="left")
+        table = Table(title=Text(t.title), title_justify="left")
         for k, col in enumerate(t.columns):
             table.add_column(col, justify="left" if k == 0 else "right", overflow="fold")
         for row in t.rows:
@@ -88,6 +89,8 @@ def main(argv: list[str] | None = None) -> None:
     """
     import gaitscope.cli  # noqa: F401 - registers every command on the app
 
+    # a terminated run unwinds like an interrupted one: what it was building is removed
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     command = typer.main.get_command(app)
     try:
         command.main(args=argv, prog_name="gaitscope", standalone_mode=True)

@@ -132,7 +132,7 @@ def _run(setup: Setup, ctx: typer.Context, values: dict[str, Any]) -> None:
     serial, scheduler, workers = values["serial"], values["scheduler"], values["workers"]
     where = "in this process" if serial else (scheduler or
                                               f"a LocalCluster of {workers or 'all'} workers")
-    console.print(f"{len(jobs)} {setup.name} trials → {out} ({where})")
+    console.print(Text(f"{len(jobs)} {setup.name} trials → {out} ({where})"))
     columns = (*Progress.get_default_columns()[:1], BarColumn(), MofNCompleteColumn(),
                TimeRemainingColumn())
     with Progress(*columns, console=console) as bar:

@@ -16,7 +16,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.progress import Progress
+from rich.text import Text
 
 from gaitscope.cli.app import console
 from gaitscope.errors import InvalidInput
@@ -117,11 +119,12 @@ def train(
     model = _model(method, seed=seed, hidden_size=hidden_size, epochs=epochs,
                    drop_period=drop_period, batch_size=batch_size,
                    learning_rate=learning_rate, device=device)
-    with console.status(f"training {method} on {len(ds)} trials…"):
+    with console.status(escape(f"training {method} on {len(ds)} trials…")):
         model.fit(method_input(ds, method), ds.y)
     save_model(model, out, meta={"method": method, "classes": [str(c) for c in model.classes_],
                                  "source": ds.source, "n_train": len(ds)})
-    console.print(f"{method} trained on {len(ds)} trials ({len(ds.dropped)} left out) → {out}")
+    console.print(Text(f"{method} trained on {len(ds)} trials ({len(ds.dropped)} left out) "
+                       f"→ {out}"))
 
 
 @classify_app.command()
@@ -178,7 +181,7 @@ def evaluate(
         if client is not None:
             client.close()
     _write_json(out, results)
-    console.print(f"results → {out}")
+    console.print(Text(f"results → {out}"))
 
 
 @classify_app.command()
@@ -208,7 +211,7 @@ def predict(
         summary["accuracy_pct"] = 100.0 * hits / len(known)
     _write_json(out, summary)
     for r in rows:
-        console.print(f"{r['trial']}: {r['predicted']}")
+        console.print(Text(f"{r['trial']}: {r['predicted']}"))
     if known:
         console.print(f"accuracy on the {len(known)} labelled trials: "
                       f"{summary['accuracy_pct']:.1f} %")

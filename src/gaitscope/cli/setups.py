@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.markup import escape
+from rich.text import Text
 
 from gaitscope.cli.app import app, console, help_text, show_files, show_summary
 from gaitscope.errors import InvalidInput
@@ -127,10 +129,10 @@ def run(
     status = console.status("starting…")
 
     def started(step: Any) -> None:
-        status.update(f"{step.where}: {step.setup.status}")
+        status.update(escape(f"{step.where}: {step.setup.status}"))
 
     def done(step: Any, outcome: Any) -> None:
-        console.rule(step.where)
+        console.rule(Text(step.where))
         show_summary(outcome.summary)
         show_files(outcome.files)
 

@@ -44,7 +44,8 @@ def info(
     elif fmt.module == "depth":
         options["scale"] = depth_scale
     obj = io.read(path, **options)
-    table = Table(title=f"{path.name} — {fmt.name}", show_header=False, title_justify="left")
+    table = Table(title=Text(f"{path.name} — {fmt.name}"), show_header=False,
+                  title_justify="left")
     table.add_column("field", style="bold")
     table.add_column("value", overflow="fold")
     for key, value in summarize(obj):
@@ -87,7 +88,7 @@ def keypoints(
         backend.close()
         io.write(out, kp)
     seen = np.isfinite(kp.xy[0, :, :, 0]).any(axis=1).mean()
-    console.print(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out}")
+    console.print(Text(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out}"))
 
 
 keypoints.__doc__ = help_text(keypoints.__doc__ or "")
@@ -116,7 +117,7 @@ def simulate(
             task = progress.add_task("simulating the cohort", total=total)
             write_cohort(out, subjects, repeats, seed=seed,
                          on_trial=lambda: progress.advance(task))
-        console.print(f"wrote {total} trials (C3D: markers, true angles, events) to {out}")
+        console.print(Text(f"wrote {total} trials (C3D: markers, true angles, events) to {out}"))
         return
     with console.status(f"rendering the {scene} scene…"):
         result, files = render(scene, out, seed=seed, pattern=pattern)
@@ -136,18 +137,22 @@ def demo(
     from gaitscope.pipelines.demo import run_demo
     from gaitscope.report import write_report
 
+    report = out / "report.html"
+
+    def write_session_report(session: Path) -> None:         # inside the session, so it
+        status.update("writing the report…")               # is published with it
+        write_report(session, session / report.name, title="Gait report — gaitscope demo")
+
     with console.status("running the labs on the digital twin…") as status:
-        result = run_demo(out, labs=lab or None,
+        result = run_demo(out, labs=lab or None, on_staged=write_session_report,
                           on_lab=lambda name: status.update(f"demo: the {name} lab…"))
     for name, rows in result.rows.items():
-        table = Table(title=f"{name} — {result.titles[name]}", title_justify="left")
+        table = Table(title=Text(f"{name} — {result.titles[name]}"), title_justify="left")
         for col in ("quantity", "measured", "truth", "error or note"):
             table.add_column(col, justify="left" if col == "quantity" else "right")
         for row in rows:
             table.add_row(*(Text(c) for c in row))
         console.print(table)
-    with console.status("writing the report…"):
-        report = write_report(out, out / "report.html", title="Gait report — gaitscope demo")
     show_files([*result.files, report])
     console.print(Text(f"report: {report}"))
 

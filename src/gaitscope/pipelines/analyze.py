@@ -52,7 +52,7 @@ from gaitscope.pipelines.setup import (
     default_of,
 )
 from gaitscope.results import ResultFolder, write_cycles, write_events, write_parameters
-from gaitscope.results.layout import ANALYSIS_C3D, ANGLES_CSV, ANGLES_MOT
+from gaitscope.results.layout import ANALYSIS_C3D, ANGLES_CSV, ANGLES_MOT, written_by_gaitscope
 from gaitscope.skeleton import pose_model_labels_to_canonical
 
 __all__ = ["Analysis", "analyze_trial", "write_analysis", "analysis_row", "analysis_summary",
@@ -333,6 +333,7 @@ def measurements_from(items: Iterable[str] | Mapping[str, float] | None) -> dict
     pairs = list(items.items()) if isinstance(items, Mapping) else \
         [item.partition("=")[::2] for item in items or []]
     out = {}
+    known = [k for k in SUBJECT_PARAMETERS if k != "marker_diameter_m"]  # its own option
     for key, value in pairs:
         name = str(key).strip().removesuffix("_m").removesuffix("_mm") + "_m"
         try:
@@ -340,9 +341,9 @@ def measurements_from(items: Iterable[str] | Mapping[str, float] | None) -> dict
         except (TypeError, ValueError):
             raise InvalidInput(f"expected NAME=MILLIMETRES, got {key}={value}",
                                source="measure", field=str(key)) from None
-        if name not in SUBJECT_PARAMETERS or not mm > 0:
-            raise InvalidInput(f"unknown measurement or not > 0: {key}={value}; known: "
-                               f"{', '.join(k[:-2] for k in SUBJECT_PARAMETERS)}",
+        if name not in known or not 0 < mm < 1e4:
+            raise InvalidInput(f"unknown measurement, or not a length in millimetres: "
+                               f"{key}={value}; known: {', '.join(k[:-2] for k in known)}",
                                source="measure", field=str(key))
         out[name] = mm / 1000.0
     return out
@@ -364,6 +365,9 @@ def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, An
 
 def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> Analysis:
     mm = options["marker_diameter_mm"]
+    if mm is not None and not 0 < mm < 100:
+        raise InvalidInput(f"expected a marker diameter in millimetres (0–100), got {mm:g}",
+                           source=_SOURCE, field="marker_diameter_mm")
     return analyze_trial(data["trial"], data["static"], flat_foot=options["flat_foot"],
                          marker_diameter_m=None if mm is None else mm / 1000.0,
                          cutoff_hz=options["cutoff_hz"],
@@ -383,10 +387,11 @@ def _summary(result: Analysis, inputs: Mapping[str, Any]) -> Summary:
 def _trial_files(root: Path, exclude: Sequence[Path]) -> tuple[list[Path], list[Path]]:
     """(walking trials, static trials) below ``root``: ``.c3d`` and ``.trc`` files (a
     ``.trc`` beside a ``.c3d`` of the same stem is the same trial); a name holding
-    ``static`` is a static trial."""
+    ``static`` is a static trial.  What gaitscope wrote there (result folders, e.g. an
+    earlier batch's) is left out."""
     def excluded(p: Path) -> bool:
         r = p.resolve()
-        return any(r == e or e in r.parents for e in exclude)
+        return any(r == e or e in r.parents for e in exclude) or written_by_gaitscope(p, root)
 
     files = sorted(p for p in root.rglob("*") if p.is_file()
                    and p.suffix.lower() in (".c3d", ".trc") and not excluded(p))

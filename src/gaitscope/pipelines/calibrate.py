@@ -17,6 +17,7 @@ from typing import Any
 from gaitscope import io
 from gaitscope.camera.rig import RigCalibration, calibrate_folder, rig_report
 from gaitscope.errors import InvalidInput
+from gaitscope.io.files import atomic_path
 from gaitscope.pipelines.setup import (
     Input,
     Option,
@@ -27,17 +28,25 @@ from gaitscope.pipelines.setup import (
     default_of,
 )
 from gaitscope.results import write_calibration_report
+from gaitscope.results.layout import calibration_report_path
 
 __all__ = ["write_calibration", "parse_pair", "parse_floats", "SETUP"]
 
 
 def write_calibration(result: RigCalibration, toml_path: str | os.PathLike[str],
                       report_path: str | os.PathLike[str] | None = None) -> list[Path]:
-    """Write the rig as calibration TOML and its report as JSON; returns the files."""
+    """Write the rig as calibration TOML and its report as JSON (default beside it:
+    ``<name>_report.json``); returns the files.  The report is staged first, so a
+    failure leaves neither file."""
     toml_path = Path(toml_path)
-    toml_path.parent.mkdir(parents=True, exist_ok=True)
-    io.write(toml_path, result.rig)
-    return [toml_path, write_calibration_report(toml_path, rig_report(result), report_path)]
+    report = Path(report_path) if report_path is not None \
+        else calibration_report_path(toml_path)
+    for folder in {toml_path.parent, report.parent}:
+        folder.mkdir(parents=True, exist_ok=True)
+    with atomic_path(report) as tmp:
+        write_calibration_report(toml_path, rig_report(result), tmp)
+        io.write(toml_path, result.rig)
+    return [toml_path, report]
 
 
 def parse_pair(text: str, option: str) -> tuple[int, int]:
@@ -124,10 +133,10 @@ SETUP = Setup(
                                                              "rod_spacing_m")), str),
         Option("scale", "Metric scale from the 'board' (the rod is a check) or the 'rod'.",
                default_of(calibrate_folder, "scale"), str, choices=("board", "rod")),
-        Option("report", "Report JSON (default: <out>_report.json).", None, str),
+        Option("report", "Report JSON (default: <out>_report.json).", None, str, path=True),
     ),
     output=Output(Path("calibration.toml"), "Calibration TOML to write (Pose2Sim/anipose "
-                  "layout); the report goes beside it.", folder=False),
+                  "layout); the report goes beside it.", folder=False, suffixes=(".toml",)),
     kind=None,
     read=_read,
     compute=_compute,

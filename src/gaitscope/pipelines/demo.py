@@ -299,7 +299,8 @@ def _run_lab(lab: Lab, twin: Path, result: Path) -> list[Outcome]:
 
 
 def run_demo(out_dir: str | os.PathLike[str], *, labs: Sequence[str] | None = None,
-             on_lab: Callable[[str], None] | None = None) -> DemoResult:
+             on_lab: Callable[[str], None] | None = None,
+             on_staged: Callable[[Path], None] | None = None) -> DemoResult:
     """Run the labs on the twin and check them (module notes); the session folder
     ``out_dir`` is published whole at the end.
 
@@ -311,6 +312,9 @@ def run_demo(out_dir: str | os.PathLike[str], *, labs: Sequence[str] | None = No
         The labs to run (default: all of :data:`~gaitscope.pipelines.labs.LABS`).
     on_lab
         Called with each lab's name as it starts (progress).
+    on_staged
+        Called with the session folder while it is still being built, after every lab
+        (to add a file to it, e.g. the session's report, before it is published).
     """
     names = list(labs) if labs else list(LABS)
     unknown = [n for n in names if n not in LABS]
@@ -329,5 +333,7 @@ def run_demo(out_dir: str | os.PathLike[str], *, labs: Sequence[str] | None = No
             write_twin_check(session.path / name, name, check.rows, _headline(name, check))
             res.rows[name], res.values[name] = check.rows, check.values
             res.titles[name] = LABS[name].title
+        if on_staged is not None:
+            on_staged(session.path)
     res.files = [Path(out_dir) / name for name in names]
     return res

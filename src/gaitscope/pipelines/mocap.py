@@ -368,14 +368,19 @@ def mocap_row(result: MocapResult) -> tuple[dict[str, Any], list[str]]:
 
 
 # -- the set-up ----------------------------------------------------------------------------
-def _offsets(text: str | None) -> np.ndarray | None:
+def _offsets(text: str | None, n_cameras: int) -> np.ndarray | None:
+    """Known camera start offsets ``"0,12.5,…"`` ms → seconds, one per camera."""
     if text is None:
         return None
     try:
-        return np.array([float(v) / 1000.0 for v in text.split(",")])
+        off = np.array([float(v) / 1000.0 for v in text.split(",")])
     except ValueError:
         raise InvalidInput(f"expected comma-separated milliseconds, got {text!r}",
                            source=_SOURCE, field="offsets_ms") from None
+    if off.shape != (n_cameras,) or not np.isfinite(off).all():
+        raise InvalidInput(f"expected {n_cameras} finite offsets (one per camera of the "
+                           f"calibration), got {text!r}", source=_SOURCE, field="offsets_ms")
+    return off
 
 
 def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
@@ -419,16 +424,29 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]
               "max_reprojection_px": options["max_reprojection_px"],
               "measurements": measurements_from(options["measure"]) or None,
               "subject": data["subject"]}
-    offsets = _offsets(options["offsets_ms"])
+    rig, drop = data["rig"], data["drop"]
+    offsets = _offsets(options["offsets_ms"], len(rig))
+    if drop is not None and offsets is not None:
+        raise InvalidInput("give the dropped object or known offsets, not both",
+                           source=_SOURCE, field="offsets_ms")
     if "people" in data:
-        drop = data["drop"]
-        if drop is not None:
-            offsets = drop_sync(drop).offsets_s_
+        gravity, tilt = np.full(3, np.nan), 0.0
+        if drop is not None:          # sync and level once, for everyone in view
+            sync = drop_sync(drop)
+            offsets = sync.offsets_s_
+            gravity, sd = gravity_from_drop(drop, rig, offsets, float(sync.release_s_[0]),
+                                            float(sync.impact_s_[0]))
+            if options["level"]:
+                rig, tilt = level_rig(rig, gravity, sd)
         detections, names = data["people"]
-        results = run_mocap_people(detections, names, data["rig"], rate_hz=options["rate_hz"],
+        results = run_mocap_people(detections, names, rig, rate_hz=options["rate_hz"],
                                    offsets_s=offsets, **common)
+        for r in results:
+            r.gravity_m_s2, r.tilt_deg = gravity, tilt
+            r.quality.update(levelled_by_deg=tilt, gravity_m_s2=float(np.linalg.norm(gravity))
+                             if np.isfinite(gravity).all() else None)
     else:
-        results = [run_mocap(data["tracks"], data["rig"], drop=data["drop"], offsets_s=offsets,
+        results = [run_mocap(data["tracks"], rig, drop=drop, offsets_s=offsets,
                              level=options["level"], source=data["source"], **common)]
     for r in results:
         if data["calibration"] is not None:
@@ -442,7 +460,8 @@ def _write(result: MocapResult | list[MocapResult], folder: ResultFolder,
         write_mocap(result, folder.path)
         return
     for k, r in enumerate(result):
-        write_mocap(r, folder.subfolder(f"person_{k + 1}", "mocap", options=options))
+        write_mocap(r, folder.subfolder(f"person_{k + 1}", "mocap", inputs=folder.inputs,
+                                        options=options))
 
 
 def _summary(result: MocapResult | list[MocapResult], inputs: Mapping[str, Any]) -> Summary:
@@ -498,14 +517,15 @@ SETUP = Setup(
     help="Reconstruct 3D trajectories from 2D tracks and a calibration, then analyse the walk.",
     inputs=(
         Input("calibration", "The rig's calibration TOML (from gaitscope calibrate).",
-              required=True, layout=("calibration.toml",)),
+              required=True, layout=("rig.toml", "calibration.toml")),
         Input("tracks", "2D tracks of every camera: a gaitscope track file (.npz).",
               layout=("markers.npz", "tracks.npz")),
         Input("keypoints", "An OpenPose JSON folder per camera, in the calibration's camera "
               "order (repeat the option).", kind="files"),
         Input("drop", "The dropped object's 2D tracks (.npz): synchronises the cameras and "
               "levels the floor with gravity.", layout=("drop.npz",)),
-        Input("subject", "A C3D holding the subject's measurements (e.g. the static trial)."),
+        Input("subject", "A C3D holding the subject's measurements (e.g. the static trial).",
+              layout=("static.c3d",)),
     ),
     options=(
         Option("rate_hz", "Frame rate of OpenPose JSON (which stores none), Hz."),

@@ -261,7 +261,8 @@ MAP_SETUP = Setup(
               "→ world); without it poses are chained frame to frame from the first."),
     ),
     options=(_DEPTH_SCALE,),
-    output=Output(Path("map.npz"), "The map file to write (.npz).", folder=False),
+    output=Output(Path("map.npz"), "The map file to write (.npz).", folder=False,
+                  suffixes=(".npz",)),
     kind=None,
     read=_read_map_frames,
     compute=build_map,
@@ -281,9 +282,11 @@ def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, An
     kf_map = load_map(inputs["map"]) if inputs["map"] is not None else None
     if inputs["map_frames"] is not None:
         folder = inputs["map_frames"]
+        poses = folder / "poses.txt"
         kf_map = build_map(_read_map_frames({"color": folder / "rgb", "depth": folder / "depth",
                                              "intrinsics": inputs["intrinsics"],
-                                             "poses": folder / "poses.txt"}, options))
+                                             "poses": poses if poses.is_file() else None},
+                                            options))
     colors, depths = read_rgbd_frames(inputs["color"], inputs["depth"],
                                       depth_scale=options["depth_scale"])
     return {"colors": colors, "depths": depths, "camera": cam, "map": kf_map,
@@ -338,7 +341,8 @@ SETUP = Setup(
         Input("map", "The room's map (gaitscope rgbd-map) for a moving camera; without it "
               "(or map frames) the camera is taken as still.", layout=("map.npz",)),
         Input("map_frames", "Or a folder of the empty room's frames to build the map from "
-              "(rgb/, depth/, poses.txt).", kind="folder", layout=("map_frames",)),
+              "(rgb/, depth/, and poses.txt when the poses are known).", kind="folder",
+              layout=("map_frames",)),
     ),
     options=(
         Option("rate_hz", "Frame rate, Hz.", default_of(RGBDCapture, "rate_hz")),

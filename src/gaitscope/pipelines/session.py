@@ -37,9 +37,12 @@ import tomli_w
 from gaitscope.errors import InvalidInput
 from gaitscope.pipelines import SETUPS
 from gaitscope.pipelines.labs import LABS, Lab, Step
-from gaitscope.pipelines.setup import Outcome, Setup, execute
+from gaitscope.pipelines.setup import Outcome, Setup, check_output_file, execute
+from gaitscope.results import check_target
+from gaitscope.results.layout import calibration_report_path
 
-__all__ = ["SessionStep", "read_session", "run_session", "session_options", "example"]
+__all__ = ["SessionStep", "read_session", "check_session", "run_session", "session_options",
+           "example"]
 
 
 @dataclass(frozen=True)
@@ -93,13 +96,14 @@ def _step(name: str, table: Any, base: Path, where: str) -> SessionStep:
         raise InvalidInput("expected a table of inputs and options", source=where, field=name)
     setup = SETUPS[name]
     inputs, options, out = {}, {}, None
-    input_names = {i.name for i in setup.inputs}
-    option_names = {o.name for o in setup.options}
+    input_names = [i.name for i in setup.inputs]
+    option_names = [o.name for o in setup.options]
     for key, value in table.items():
         if key in input_names:
             inputs[key] = _resolve(value, base, where, key)
         elif key in option_names:
-            options[key] = value
+            path_like = setup.option(key).path and isinstance(value, str)
+            options[key] = str(base / value) if path_like else value
         elif key == "out":
             out = _resolve(value, base, where, key)
             if not isinstance(out, Path):
@@ -154,15 +158,65 @@ def run_session(path: str | os.PathLike[str], *,
     on_step, on_done
         Called before and after each step (progress).
     """
+    steps = read_session(path)
+    check_session(steps)
     outcomes = []
-    for step in read_session(path):
+    for step in steps:
         if on_step is not None:
             on_step(step)
-        outcome = execute(step.setup, step.inputs, step.options, step.out, source=step.where)
+        try:
+            outcome = execute(step.setup, step.inputs, step.options, step.out,
+                              source=step.where)
+        except InvalidInput as exc:
+            raise InvalidInput(f"{exc.message} (in {step.where})", source=exc.source,
+                               field=exc.field) from None
         outcomes.append(outcome)
         if on_done is not None:
             on_done(step, outcome)
     return outcomes
+
+
+def _written_by(step: SessionStep) -> list[Path]:
+    """What a step writes: its output, and a calibration's report."""
+    out = [step.out.absolute()]
+    if step.setup.name == "calibrate":
+        report = step.options.get("report")
+        out.append(Path(report).absolute() if report else
+                   calibration_report_path(step.out).absolute())
+    return out
+
+
+def check_session(steps: list[SessionStep]) -> None:
+    """Check, before anything runs, that every step's output may be written and that
+    every input exists or is written by an earlier step.
+
+    Raises
+    ------
+    InvalidInput
+        Naming the step (``file.toml [setup]``) and the input or output.
+    """
+    produced: list[Path] = []
+    for step in steps:
+        for name, value in step.inputs.items():
+            for p in value if isinstance(value, list) else [value]:
+                p = Path(p).absolute()
+                if not p.exists() and not any(p == q or q in p.parents for q in produced):
+                    raise InvalidInput(f"{p} does not exist, and no earlier step writes it",
+                                       source=step.where, field=name)
+        options = step.setup.check_options(step.options, step.where)
+        try:
+            if step.setup.kind_for(options) is not None:
+                check_target(step.out)
+            else:
+                check_output_file(step.out, step.setup.output.suffixes)
+        except InvalidInput as exc:
+            raise InvalidInput(f"{step.out}: {exc.message}", source=step.where,
+                               field="out") from None
+        for p in _written_by(step):
+            if p in produced:
+                raise InvalidInput(f"{p} is written by an earlier step too", source=step.where,
+                                   field="out")
+            produced.append(p)
 
 
 def session_options(path: str | os.PathLike[str], setup: str) -> tuple[dict[str, Any],

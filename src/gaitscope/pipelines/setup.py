@@ -27,6 +27,8 @@ from typing import Any
 
 from gaitscope.errors import InvalidInput
 from gaitscope.results import ResultFolder, check_target
+from gaitscope.results.folder import writable_parent
+from gaitscope.results.layout import written_by_gaitscope
 
 __all__ = ["Input", "Option", "Output", "Setup", "Summary", "SummaryTable", "Outcome",
            "default_of", "discover_folders", "execute"]
@@ -125,6 +127,8 @@ class Option:
     batch
         Offered by ``gaitscope batch`` (not for options that change what is written,
         e.g. several people into sub-folders).
+    path
+        The value is a path (a session file gives it relative to itself).
     """
 
     name: str
@@ -135,6 +139,7 @@ class Option:
     flag: str | None = None
     choices: tuple[str, ...] = ()
     batch: bool = True
+    path: bool = False
 
     def check(self, value: Any, source: str) -> Any:
         """``value`` (from the command line, a session file or a batch) as this option's
@@ -168,11 +173,12 @@ class Option:
 
 @dataclass(frozen=True)
 class Output:
-    """Where a set-up writes: a result folder (``kind``) or a file."""
+    """Where a set-up writes: a result folder, or a file with one of ``suffixes``."""
 
     default: Path
     help: str
     folder: bool = True
+    suffixes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -312,12 +318,14 @@ def discover_folders(setup: Setup, root: Path, exclude: Sequence[Path] = ()
                      ) -> list[tuple[Path, dict[str, Any]]]:
     """Every folder below ``root`` (``root`` included) that holds each required input of
     ``setup`` under one of its ``layout`` names, with the optional inputs found there;
-    folders inside ``exclude`` are left out."""
+    folders inside ``exclude``, and what gaitscope wrote (result folders, hidden ones),
+    are left out."""
     skip = [Path(e).resolve() for e in exclude]
     out = []
     for folder in [root, *sorted(p for p in root.rglob("*") if p.is_dir())]:
         r = folder.resolve()
-        if any(r == e or e in r.parents for e in skip):
+        if any(r == e or e in r.parents for e in skip) or \
+                (folder != root and written_by_gaitscope(folder, root)):
             continue
         found: dict[str, Any] = {}
         for i in setup.inputs:
@@ -370,17 +378,31 @@ def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] 
     target = Path(out) if out is not None else setup.output.default
     kind = setup.kind_for(opts)
     if kind is not None:
-        check_target(target)
-    elif target.is_dir():
-        raise InvalidInput("is a folder; give a file name", source=target, field="out")
+        target = check_target(target)
+    else:
+        check_output_file(target, setup.output.suffixes)
     result = setup.compute(setup.read(paths, opts), opts)
     if kind is not None:
         with ResultFolder(target, kind, inputs=paths, options=opts) as folder:
             setup.write(result, folder, opts)
         files = folder.files
     else:
+        target.parent.mkdir(parents=True, exist_ok=True)
         files = list(setup.write(result, target, opts) or [target])
     return Outcome(setup, result, files, setup.summary(result, paths), target)
+
+
+def check_output_file(path: str | os.PathLike[str], suffixes: Sequence[str] = ()) -> Path:
+    """Raise :class:`InvalidInput` (before any work) unless a file of one of ``suffixes``
+    can be written at ``path``: not a folder, its folder writable or creatable."""
+    target = Path(path)
+    if target.is_dir():
+        raise InvalidInput("is a folder; give a file name", source=path, field="out")
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise InvalidInput(f"expected a {' or '.join(suffixes)} file name", source=path,
+                           field="out")
+    writable_parent(target.absolute(), path)
+    return target
 
 
 def join_paths(paths: Sequence[Path] | Path | None) -> str:

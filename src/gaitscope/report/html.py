@@ -91,7 +91,7 @@ def _subject(data: ResultData) -> dict[str, str | None]:
 
 
 def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] | None = None,
-                  band: Any = None) -> dict[str, Any]:
+                  band: Any = None, shown_path: str | None = None) -> dict[str, Any]:
     """Everything the template shows for one trial (figures as ``data:`` URIs).
 
     Parameters
@@ -104,6 +104,8 @@ def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] |
         A classification model file (:func:`~gaitscope.report.sections.classify_trial`).
     band
         The normal band (as :func:`trial_figures`).
+    shown_path
+        How the page names the trial's folder (default: its path).
 
     Returns
     -------
@@ -122,7 +124,8 @@ def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] |
                  "R": sec.fmt((gvs.get("R") or {}).get(f"{v}_r"), 2)} for v in GPS_VARIABLES]
     params = data.parameters
     return {
-        "key": key, "name": data.name, "path": str(data.path), "setup": data.kind,
+        "key": key, "name": data.name,
+        "path": shown_path if shown_path is not None else str(data.path), "setup": data.kind,
         "setup_label": data.label, "subject": _subject(data),
         "model": a.get("model"), "files": data.files,
         "facts": sec.quality_facts(data), "points": points,
@@ -159,6 +162,14 @@ def _dirs(result_dir: ResultDirs) -> list[Path]:
     if not dirs:
         raise InvalidInput("no result folder given", source="report", field="result_dir")
     return [t for d in dirs for t in find_trials(d)]
+
+
+def _shown(trial: Path, session: Path | None) -> str | None:
+    """A session's trial as the page names it: relative to the session folder (the page
+    stays true when the folder moves); a lone trial by its own path (None)."""
+    if session is None or trial.resolve() == session.resolve():
+        return None
+    return os.path.relpath(trial, session)
 
 
 def _output(out: str | os.PathLike[str]) -> Path:
@@ -201,8 +212,9 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
             generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"))
     dirs = _dirs(result_dir)
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
-    trials = [trial_context(load_result(d), f"t{k + 1}", model=model, band=band)
-              for k, d in enumerate(dirs)]
+    session = Path(result_dir) if isinstance(result_dir, str | os.PathLike) else None
+    trials = [trial_context(load_result(d), f"t{k + 1}", model=model, band=band,
+                            shown_path=_shown(d, session)) for k, d in enumerate(dirs)]
     if title is None:
         if len(dirs) == 1:
             name = trials[0]["name"]

@@ -27,7 +27,7 @@ from typing import Any
 
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import honour_umask
-from gaitscope.results.layout import FORMAT, KINDS, MANIFEST, SCHEMA_VERSION, SESSION, kind_of
+from gaitscope.results.layout import FORMAT, KINDS, MANIFEST, SCHEMA_VERSION, SESSION, is_own
 
 __all__ = ["ResultFolder", "check_target", "publish_dir", "STAGING", "REPLACED"]
 
@@ -40,26 +40,52 @@ REPLACED = ".old-"
 def check_target(path: str | os.PathLike[str]) -> Path:
     """``path`` as a Path, if a result folder may be published there.
 
-    It may: not exist (its parent is created), be an empty folder, or be a gaitscope
-    result or session folder (it will be replaced whole).
+    It may: not exist (its parent is created), be an empty folder, or be gaitscope's
+    own result or session folder holding nothing else
+    (:func:`~gaitscope.results.layout.is_own`; it will be replaced whole).
+
+    Returns
+    -------
+    Path
+        ``path`` made absolute (a relative path would point elsewhere once the folder
+        it names is moved aside).
 
     Raises
     ------
     InvalidInput
-        ``path`` is a file, or a folder holding anything else (naming it).
+        ``path`` is a file, a folder holding anything else, the current folder or one
+        holding it, or its parent cannot be created (naming it).
     """
-    target = Path(path)
+    target = Path(path).absolute()
     if target.exists() and not target.is_dir():
         raise InvalidInput("exists and is not a folder; give a folder for the results",
-                           source=target, field="out")
-    if target.is_dir() and any(target.iterdir()) and kind_of(target) is None:
-        raise InvalidInput("holds files that are not gaitscope results; give a new or "
+                           source=path, field="out")
+    cwd = Path.cwd()
+    if target.is_dir() and (target == cwd or target in cwd.parents):
+        raise InvalidInput("is the current folder (or holds it); give another folder for "
+                           "the results", source=path, field="out")
+    if target.is_dir() and any(target.iterdir()) and not is_own(target):
+        raise InvalidInput("holds files that are not gaitscope's results; give a new or "
                            "empty folder (gaitscope replaces only its own results)",
-                           source=target, field="out")
+                           source=path, field="out")
+    writable_parent(target, path)
     return target
 
 
-def _manifest(kind: str, folder: Path, inputs: Mapping[str, Any] | None,
+def writable_parent(target: Path, given: str | os.PathLike[str]) -> None:
+    """Raise :class:`InvalidInput` unless ``target``'s parent exists or can be created in
+    a writable folder (checked without creating anything)."""
+    parent = target.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InvalidInput(f"{parent} is a file, not a folder", source=given, field="out")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InvalidInput(f"cannot write in {parent} (permission denied)", source=given,
+                           field="out")
+
+
+def _manifest(kind: str, folder: Path, final: Path, inputs: Mapping[str, Any] | None,
               options: Mapping[str, Any] | None) -> dict[str, Any]:
     from gaitscope import __version__
 
@@ -68,9 +94,24 @@ def _manifest(kind: str, folder: Path, inputs: Mapping[str, Any] | None,
     return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "kind": kind,
             "gaitscope_version": __version__,
             "written": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "inputs": {k: _plain(v) for k, v in (inputs or {}).items()},
+            "inputs": {k: _recorded(v, final) for k, v in (inputs or {}).items()},
             "options": {k: _plain(v) for k, v in (options or {}).items()},
             "files": files}
+
+
+def _recorded(value: Any, final: Path) -> Any:
+    """An input path as the manifest keeps it: absolute, or relative to the result
+    folder when both lie in a session still being built (the demo's twin inputs), so
+    that it still points at the file once the session is published."""
+    if isinstance(value, list | tuple):
+        return [_recorded(v, final) for v in value]
+    if not isinstance(value, str | os.PathLike):
+        return _plain(value)
+    path = Path(value).absolute()
+    staging = next((a for a in final.parents if STAGING in a.name), None)
+    if staging is not None and staging in path.parents:
+        return os.path.relpath(path, final)
+    return str(path)
 
 
 def _plain(value: Any) -> Any:
@@ -94,15 +135,15 @@ def publish_dir(staging: str | os.PathLike[str], final: str | os.PathLike[str], 
     If the rename fails, the older result is put back, unless ``keep(final)`` says that
     what is there now must stay (another attempt of the same job published it).
     """
-    staging, final = Path(staging), Path(final)
+    staging, final = Path(staging).absolute(), Path(final).absolute()
     old = None
-    if final.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{final.name}{REPLACED}", dir=final.parent))
-        try:
-            os.replace(final, old / "previous")
-        except FileNotFoundError:                 # another attempt moved it just now
-            pass
     try:
+        if final.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{final.name}{REPLACED}", dir=final.parent))
+            try:
+                os.replace(final, old / "previous")
+            except FileNotFoundError:             # another attempt moved it just now
+                pass
         os.replace(staging, final)
     except OSError:
         if keep is None or not keep(final):
@@ -147,7 +188,7 @@ class ResultFolder:
         if kind not in (*KINDS, SESSION):
             raise InvalidInput(f"unknown result kind {kind!r}", source="results",
                                field="kind")
-        self.final = Path(path)
+        self.final = Path(path).absolute()
         self.kind = kind
         self.inputs = dict(inputs or {})
         self.options = dict(options or {})
@@ -156,7 +197,7 @@ class ResultFolder:
         self._subfolders: list[tuple[Path, str, dict, dict]] = []
 
     def __enter__(self) -> ResultFolder:
-        final = check_target(self.final)
+        final = self.final = check_target(self.final)
         try:
             final.parent.mkdir(parents=True, exist_ok=True)
             self.path = Path(tempfile.mkdtemp(prefix=f".{final.name}{STAGING}",
@@ -179,8 +220,9 @@ class ResultFolder:
         self._subfolders.append((sub, kind, dict(inputs or {}), dict(options or {})))
         return sub
 
-    def _write_manifest(self, folder: Path, kind: str, inputs: dict, options: dict) -> None:
-        text = json.dumps(_manifest(kind, folder, inputs, options), indent=1)
+    def _write_manifest(self, folder: Path, final: Path, kind: str, inputs: dict,
+                        options: dict) -> None:
+        text = json.dumps(_manifest(kind, folder, final, inputs, options), indent=1)
         (folder / MANIFEST).write_text(text, encoding="utf-8")
         honour_umask(folder / MANIFEST)
 
@@ -192,8 +234,8 @@ class ResultFolder:
         try:
             for sub, kind, inputs, options in self._subfolders:
                 if sub.is_dir():
-                    self._write_manifest(sub, kind, inputs, options)
-            self._write_manifest(self.path, self.kind, self.inputs, self.options)
+                    self._write_manifest(sub, self.final / sub.name, kind, inputs, options)
+            self._write_manifest(self.path, self.final, self.kind, self.inputs, self.options)
             for p in self.path.rglob("*"):
                 honour_umask(p, directory=p.is_dir())
             check_target(self.final)              # nothing foreign appeared meanwhile

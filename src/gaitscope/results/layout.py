@@ -41,7 +41,8 @@ __all__ = ["SCHEMA_VERSION", "FORMAT", "MANIFEST", "ResultKind", "KINDS", "SESSI
            "JOINTS_C3D", "JOINTS_TRC", "RGBD_JSON", "QUALITY_JSON", "BONES_JSON",
            "TWIN_CHECK_JSON", "LEGACY_DEMO_SUMMARY", "BATCH_RECORD", "COHORT_CSV",
            "COHORT_PARQUET", "FAILURES_CSV",
-           "calibration_report_path", "read_manifest", "kind_of", "is_result_dir",
+           "calibration_report_path", "read_manifest", "kind_of", "is_own", "is_result_dir",
+           "written_by_gaitscope",
            "find_trials"]
 
 FORMAT = "gaitscope result"
@@ -79,8 +80,11 @@ BONES_JSON = "bones.json"
 TWIN_CHECK_JSON = "twin_check.json"
 """The demo's accuracy against the digital twin's truth (rows of measured vs truth)."""
 LEGACY_DEMO_SUMMARY = "demo_summary.json"
-"""What the demo wrote before it ran every lab: a folder holding it is a gaitscope
-session (so a new demo may replace it)."""
+"""What the demo wrote before it ran every lab (with :data:`LEGACY_DEMO_FILES`)."""
+LEGACY_DEMO_FILES = frozenset({LEGACY_DEMO_SUMMARY, "demo_walk.c3d", "demo_walk.trc",
+                               "demo_walk.csv", "demo_walk.mot", "demo_static.c3d",
+                               "report.html"})
+"""Every file of an older demo's folder (beside its ``analysis`` result folder)."""
 
 # -- a batch's output ------------------------------------------------------------------------
 BATCH_RECORD = "batch.json"
@@ -172,6 +176,52 @@ def kind_of(folder: str | os.PathLike[str]) -> str | None:
         if (root / kind.marker).is_file():
             return kind.name
     return SESSION if (root / LEGACY_DEMO_SUMMARY).is_file() else None
+
+
+def _result_file_names() -> frozenset[str]:
+    names = {v for k, v in globals().items() if k.isupper() and isinstance(v, str)
+             and "." in v and v not in (FORMAT,)}
+    return frozenset(names | {cycles_csv(s) for s in "LR"})
+
+
+def is_own(folder: str | os.PathLike[str]) -> bool:
+    """Whether everything in ``folder`` is gaitscope's, so that a new result may replace
+    it whole: every file is listed in its manifest (a file someone added is not), or,
+    for a folder written before manifests, every file has a result file's name; an
+    older demo's folder holds only its own files and result folders.  A folder that
+    holds a user's file is never gaitscope's, whatever else it holds."""
+    root = Path(folder)
+    if not root.is_dir():
+        return False
+    doc = read_manifest(root)
+    if doc is not None:
+        listed = set(doc.get("files") or [])
+        return all(p.relative_to(root).as_posix() in listed or p.name == MANIFEST
+                   for p in root.rglob("*") if p.is_file())
+    entries = list(root.iterdir())
+    if (root / LEGACY_DEMO_SUMMARY).is_file():
+        return all((p.is_file() and p.name in LEGACY_DEMO_FILES) or (p.is_dir() and is_own(p))
+                   for p in entries)
+    names = _result_file_names()
+    return kind_of(root) in KINDS and all(p.is_file() and p.name in names for p in entries)
+
+
+def written_by_gaitscope(path: str | os.PathLike[str], root: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` (a file or folder below ``root``) lies in what gaitscope wrote —
+    a result or session folder, or a hidden folder (one being built or replaced) — so
+    that a search for trials passes it by."""
+    path, root = Path(path), Path(root)
+    rel = path.relative_to(root)
+    folders = [root / Path(*rel.parts[:k]) for k in range(1, len(rel.parts) + 1)]
+    for folder in folders if path.is_dir() else folders[:-1]:
+        if folder.name.startswith("."):
+            return True
+        try:
+            if kind_of(folder) is not None:
+                return True
+        except InvalidInput:                      # a damaged manifest: still gaitscope's
+            return True
+    return False
 
 
 def is_result_dir(folder: str | os.PathLike[str]) -> bool:

@@ -91,8 +91,10 @@ class ResultData:
 
     @property
     def parameters(self) -> dict[str, float]:
-        """``parameters.json``'s spatiotemporal parameters (empty when not available)."""
-        return dict((self.analysis or {}).get("parameters") or {})
+        """``parameters.json``'s spatiotemporal parameters (empty when not available);
+        a value the file holds as ``null`` (not measured) is NaN."""
+        params = (self.analysis or {}).get("parameters") or {}
+        return {k: float("nan") if v is None else v for k, v in params.items()}
 
     def toe_off_pct(self, side: str) -> np.ndarray:
         """Toe off of ``side`` in % of each of its cycles ``(cycles,)`` (from the events).
