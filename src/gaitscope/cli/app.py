@@ -54,6 +54,8 @@ def show_summary(summary: Summary) -> None:
         console.print(Text(line))
     for note in summary.notes:
         console.print(Text.assemble(("note: ", "yellow"), str(note)))
+    for item in summary.withheld:
+        console.print(Text.assemble(("withheld: ", "bold red"), str(item)))
 
 
 def show_files(files: Iterable[Path]) -> None:

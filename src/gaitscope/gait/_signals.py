@@ -9,6 +9,7 @@ from gaitscope.data.motion import Motion
 from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.filters import lowpass
+from gaitscope.gait._pelvis import pelvis_point
 from gaitscope.skeleton import canonical_names
 
 SIDES_LR = ("L", "R")
@@ -58,8 +59,8 @@ def foot_points(data: Trial | Motion) -> dict[str, np.ndarray]:
     ----------
     data
         A Trial or Motion with ``heel_l/r`` and ``toe_l/r`` (PiG ``LHEE``/``LTOE``...)
-        and a pelvis point: ``sacrum`` (``SACR``), else the mean of ``psis_l/r``,
-        else ``mid_hip``, else the mean of ``asis_l/r``.
+        and pelvis markers (:func:`~gaitscope.gait._pelvis.pelvis_point`: the
+        sacrum, PSIS, hips or ASIS, whichever each frame shows).
 
     Returns
     -------
@@ -76,13 +77,11 @@ def foot_points(data: Trial | Motion) -> dict[str, np.ndarray]:
                                    f"have {', '.join(m.names[:12])}...", source="gait.events",
                                    field="names")
             out[f"{part}_{s}"] = m[name]
-    for names in (("sacrum",), ("psis_l", "psis_r"), ("mid_hip",), ("asis_l", "asis_r")):
-        if all(n in m for n in names):
-            out["pelvis"] = np.mean([m[n] for n in names], axis=0)
-            break
-    else:
-        raise InvalidInput("needs a pelvis point: sacrum/SACR, psis_l+psis_r, mid_hip or "
-                           "asis_l+asis_r", source="gait.events", field="names")
+    pelvis = pelvis_point(m)
+    if pelvis is None:
+        raise InvalidInput("needs a pelvis point: sacrum/SACR, PSIS, hip or ASIS markers",
+                           source="gait.events", field="names")
+    out["pelvis"] = pelvis
     return out
 
 

@@ -13,7 +13,22 @@ event, horizontal plane, walking direction ``u`` from
 - stance %: heel strike to toe off of ``s`` over the stride; swing % = 100 − stance;
   double support %: (initial: heel strike ``s`` → toe off ``o``; terminal: heel
   strike ``o`` → toe off ``s``) over the stride;
-- speed = stride length / stride time; cadence = 60 / step time (steps/min).
+- speed: the pelvis' horizontal travel over the strides divided by their duration
+  (per side: stride length / stride time); cadence: 120 / stride time (two steps a
+  stride, as Vicon Nexus reports it), or 60 / step time where no whole stride is seen.
+
+Only the strides and steps that the gait check accepts are measured
+(:mod:`gaitscope.gait.strides`): a stride bounded by an unseen or false heel strike, a
+step while standing, a pause, give no value.  Stance needs the foot's own toe off
+inside the stride, double support the other foot's events as well.  Values outside
+their physiological bounds or inconsistent with the trial's others are then withheld
+(:mod:`gaitscope.gait.validity`).
+
+On a treadmill (the pelvis stays while the feet swing) the walking direction is where
+the swinging heels go, the stride length is the heel's travel on the belt (its
+displacement plus belt speed × stride time), step length and width are read with both
+heels at the strike, and the speed is the belt's: given, or measured as the speed of
+the standing foot moving backwards in single support.
 
 Symmetry index (Robinson, Herzog & Nigg 1987, *J Manipulative Physiol Ther* 10:172):
 ``SI = 100 · (X_R − X_L) / (0.5 · (X_R + X_L))`` percent, on the side means; 0 is
@@ -22,7 +37,7 @@ perfect symmetry.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -31,6 +46,8 @@ from gaitscope.data.motion import Motion
 from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.gait._signals import _lowpass, foot_points, progression_xy
+from gaitscope.gait.strides import GaitCheck, check_gait
+from gaitscope.gait.validity import BOUNDS, check_parameters
 from gaitscope.skeleton import SEGMENTS, canonical_names
 
 __all__ = ["SpatioTemporal", "spatiotemporal", "bone_lengths", "symmetry_index", "PARAMETERS"]
@@ -49,20 +66,32 @@ def symmetry_index(right: float, left: float) -> float:
 
 @dataclass(frozen=True)
 class SpatioTemporal:
-    """Spatiotemporal parameters of one trial.
+    """Spatiotemporal parameters of one trial, measured on the strides and steps the
+    gait check accepted (:func:`gaitscope.gait.strides.check_gait`).
 
     Attributes
     ----------
     per_side
         ``"L"``/``"R"`` → parameter name (:data:`PARAMETERS`) → ``(mean, sd)`` over the
-        side's strides or steps (NaN where none).
+        side's accepted strides or steps (NaN where none).
     values
         ``"L"``/``"R"`` → parameter name → ``(n,)`` the individual values.
     speed_m_s, cadence_steps_min
-        Both sides together: mean stride length / stride time, and 60 / mean step
-        time.
+        Both sides together: the pelvis' speed over the accepted strides (or steps;
+        on a treadmill: the belt's), and 120 / mean stride time (60 / mean step time
+        without a whole stride).
     symmetry_index_pct
         Parameter name → Robinson symmetry index of the side means, percent.
+    gait
+        The gait check the values rest on (``None``: events taken as they are).
+    withheld
+        Flat key (:meth:`as_dict`) → why the value is withheld
+        (:func:`gaitscope.gait.validity.check_parameters`); :meth:`as_dict` gives NaN
+        for it.
+    belt_speed_m_s
+        On a treadmill, the belt's speed used for distances (NaN overground).
+    notes
+        How values were obtained where it is not the usual way.
     """
 
     per_side: dict[str, dict[str, tuple[float, float]]]
@@ -70,9 +99,14 @@ class SpatioTemporal:
     speed_m_s: float
     cadence_steps_min: float
     symmetry_index_pct: dict[str, float]
+    gait: GaitCheck | None = field(default=None, repr=False)
+    withheld: dict[str, str] = field(default_factory=dict)
+    belt_speed_m_s: float = float("nan")
+    notes: tuple[str, ...] = ()
 
-    def as_dict(self) -> dict[str, float]:
-        """Flat ``{"stance_pct_L_mean": ..., "speed_m_s": ...}`` view."""
+    def measured(self) -> dict[str, float]:
+        """Flat ``{"stance_pct_L_mean": ..., "speed_m_s": ...}`` view of every value
+        measured, withheld ones included."""
         out = {"speed_m_s": self.speed_m_s, "cadence_steps_min": self.cadence_steps_min}
         for s, params in self.per_side.items():
             for k, (m, sd) in params.items():
@@ -80,13 +114,30 @@ class SpatioTemporal:
         out.update({f"{k}_symmetry_index_pct": v for k, v in self.symmetry_index_pct.items()})
         return out
 
+    def as_dict(self) -> dict[str, float]:
+        """Flat ``{"stance_pct_L_mean": ..., "speed_m_s": ...}`` view, NaN where withheld
+        (and a symmetry index of a withheld mean)."""
+        out = self.measured()
+        for k in self.withheld:
+            out[k] = float("nan")
+        for k in PARAMETERS:
+            if any(f"{k}_{s}_mean" in self.withheld for s in "LR"):
+                out[f"{k}_symmetry_index_pct"] = float("nan")
+        return out
+
+    def value(self, name: str, side: str | None = None) -> float:
+        """One reported value (NaN if withheld or not measured): ``value("speed_m_s")``,
+        ``value("stance_pct", "L")`` (the side's mean)."""
+        key = name if side is None else f"{name}_{side}_mean"
+        return float(self.as_dict().get(key, float("nan")))
+
 
 def _at(x: np.ndarray, t0: float, rate: float, times: np.ndarray) -> np.ndarray:
     """``x (frames, k)`` linearly interpolated at ``times``, shape ``(len(times), k)``."""
-    f = (np.asarray(times) - t0) * rate
+    f = (np.asarray(times, float) - t0) * rate
     grid = np.arange(x.shape[0])
     return np.column_stack([np.interp(f, grid, x[:, k], left=np.nan, right=np.nan)
-                            for k in range(x.shape[1])])
+                            for k in range(x.shape[1])]).reshape(len(f), x.shape[1])
 
 
 def _stats(v: np.ndarray) -> tuple[float, float]:
@@ -97,8 +148,38 @@ def _stats(v: np.ndarray) -> tuple[float, float]:
     return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
 
 
+def _seen(raw: np.ndarray, t0: float, rate: float, t: float) -> bool:
+    """Whether the point ``raw (frames, 3)`` is measured at the frame nearest ``t``."""
+    f = int(round((t - t0) * rate))
+    return 0 <= f < len(raw) and bool(np.isfinite(raw[f]).all())
+
+
+def _belt_speed(pts: dict[str, np.ndarray], raw: dict[str, np.ndarray], gait: GaitCheck,
+                u: np.ndarray, t0: float, rate: float) -> float:
+    """The treadmill belt's speed: how fast the standing foot moves backwards in the
+    middle half of its single support (the other foot in the air), median over the
+    accepted strides; NaN without one."""
+    speeds = []
+    for st in gait.accepted_strides(phases=True):
+        a, b = st.other_off_s, st.other_strike_s
+        f = np.arange(int(np.ceil((a + 0.25 * (b - a) - t0) * rate)),
+                      int(np.floor((b - 0.25 * (b - a) - t0) * rate)) + 1)
+        f = f[(f >= 1) & (f < len(u) - 1)]
+        if len(f) < 2:
+            continue
+        mid = 0.5 * (pts[f"heel_{st.side}"] + pts[f"toe_{st.side}"])[:, :2]
+        seen = np.isfinite(raw[f"heel_{st.side}"][f]).all(axis=1)
+        if not seen.all():
+            continue
+        v = np.einsum("fk,fk->f", (mid[f + 1] - mid[f - 1]) * 0.5 * rate, u[f])
+        speeds.append(-float(np.median(v)))
+    return float(np.median(speeds)) if speeds else float("nan")
+
+
 def spatiotemporal(trial: Trial, *, events: Events | None = None,
-                   cutoff_hz: float | None = 12.0, max_step_s: float = 1.5) -> SpatioTemporal:
+                   cutoff_hz: float | None = 12.0, gait: GaitCheck | None = None,
+                   treadmill_speed_m_s: float | None = None, validate: bool = True
+                   ) -> SpatioTemporal:
     """Spatiotemporal parameters of a walking trial (definitions: module notes).
 
     Parameters
@@ -110,73 +191,178 @@ def spatiotemporal(trial: Trial, *, events: Events | None = None,
         Heel strikes and toe offs of both sides (default: ``trial.events``).
     cutoff_hz
         Low-pass cut-off of the marker trajectories before sampling them.
-    max_step_s
-        A heel strike more than this after the other side's last one starts no step
-        (a pause or a gap in the events).
+    gait
+        The gait check of ``trial`` and ``events``
+        (default: :func:`~gaitscope.gait.strides.check_gait`).  Only its accepted
+        strides and steps are measured; with no walking found every value is NaN.
+    treadmill_speed_m_s
+        On a treadmill, the belt's speed; ``None``: measured from the standing foot
+        (:func:`_belt_speed`).  Overground it is not used.
+    validate
+        Withhold values outside their bounds or inconsistent with the others
+        (:func:`gaitscope.gait.validity.check_parameters`).
 
     Returns
     -------
     SpatioTemporal
     """
     events = events if events is not None else trial.events
-    if not isinstance(events, Events) or not len(events):
+    if gait is None and (not isinstance(events, Events) or not len(events)):
         raise InvalidInput("needs events (heel strikes and toe offs); detect them first, "
                            "e.g. ZeniEvents().detect(trial).events_", source="spatiotemporal",
                            field="events")
     m: Motion = trial.motion
     rate, t0 = m.rate_hz, m.t0_s
-    pts = {k: _lowpass(v, rate, cutoff_hz) for k, v in foot_points(m).items()}
-    u_all = progression_xy(pts["pelvis"], rate)
+    gait = gait if gait is not None else check_gait(m, events, cutoff_hz=cutoff_hz)
+    if not gait.walking:
+        return _nothing(gait)
+    raw = foot_points(m)
+    pts = {k: _lowpass(v, rate, cutoff_hz) for k, v in raw.items()}
+    treadmill = gait.mode == "treadmill"
+    notes: list[str] = []
+    if treadmill:
+        u_all = np.tile(_swing_direction(pts, gait, t0, rate), (m.n_frames, 1))
+    else:
+        u_all = progression_xy(pts["pelvis"], rate)
+    belt = float("nan")
+    if treadmill:
+        measured = _belt_speed(pts, raw, gait, u_all, t0, rate)
+        belt = float(treadmill_speed_m_s) if treadmill_speed_m_s else measured
+        if treadmill_speed_m_s and np.isfinite(measured) \
+                and abs(measured - treadmill_speed_m_s) > 0.1 * treadmill_speed_m_s:
+            notes.append(f"the standing foot moves at {measured:.2f} m/s, not the belt's "
+                         f"{treadmill_speed_m_s:.2f} m/s given")
+        notes.append(f"treadmill: distances from the belt speed {belt:.2f} m/s "
+                     + ("(given)" if treadmill_speed_m_s else "(measured from the standing "
+                                                              "foot)"))
     hs = {s: events.times(side=s, kind="heel_strike") for s in "LR"}
-    to = {s: events.times(side=s, kind="toe_off") for s in "LR"}
     values: dict[str, dict[str, np.ndarray]] = {}
     for s, o in (("L", "R"), ("R", "L")):
         v: dict[str, list[float]] = {k: [] for k in PARAMETERS}
-        h = hs[s]
-        heel_s = _at(pts[f"heel_{s}"][:, :2], t0, rate, h)
-        heel_o = _at(pts[f"heel_{o}"][:, :2], t0, rate, hs[o])
-        u = _at(u_all, t0, rate, h)
-        for a, b, pa, pb in zip(h[:-1], h[1:], heel_s[:-1], heel_s[1:], strict=True):
-            T = b - a
-            length = float(np.linalg.norm(pb - pa))
+        for st in gait.accepted_strides(s):
+            T = st.duration_s
+            pa, pb = _at(pts[f"heel_{s}"][:, :2], t0, rate, [st.start_s, st.end_s])
+            d = pb - pa
+            if treadmill:
+                d = d + belt * T * u_all[0]
+            length = float(np.linalg.norm(d))
             v["stride_time_s"].append(T)
             v["stride_length_m"].append(length)
             v["speed_m_s"].append(length / T)
-            toe_s = to[s][(to[s] > a) & (to[s] < b)]
-            toe_o = to[o][(to[o] > a) & (to[o] < b)]
-            hs_o = hs[o][(hs[o] > a) & (hs[o] < b)]
-            stance = (toe_s[0] - a) if len(toe_s) else np.nan
+            v["cadence_steps_min"].append(120.0 / T)      # two steps per stride
+            stance = st.toe_off_s - st.start_s
             v["stance_pct"].append(100 * stance / T)
             v["swing_pct"].append(100 - 100 * stance / T)
             ds = np.nan
-            if len(toe_s) and len(toe_o) and len(hs_o):
-                ds = (toe_o[0] - a) + (toe_s[0] - hs_o[0])
+            if st.phases_valid:
+                ds = (st.other_off_s - st.start_s) + (st.toe_off_s - st.other_strike_s)
             v["double_support_pct"].append(100 * ds / T)
-        for k, t in enumerate(h):
-            before = np.flatnonzero(hs[o] < t)
-            if not len(before) or t - hs[o][before[-1]] > max_step_s:
-                continue
-            j = before[-1]
-            v["step_time_s"].append(t - hs[o][j])
-            v["cadence_steps_min"].append(60.0 / (t - hs[o][j]))
-            d = heel_s[k] - heel_o[j]
-            v["step_length_m"].append(float(d @ u[k]))
-            if j + 1 < len(hs[o]) and hs[o][j + 1] - t < max_step_s:
-                line = heel_o[j + 1] - heel_o[j]
+        strides_seen = bool(v["stride_time_s"])
+        for step in gait.accepted_steps(s):
+            a, t = step.start_s, step.end_s
+            v["step_time_s"].append(t - a)
+            if not strides_seen:                # no whole stride of this foot: its steps
+                v["cadence_steps_min"].append(60.0 / (t - a))
+            # overground the other heel stands where it struck; on a belt it moves, so
+            # both heels are taken at this strike
+            when = t if treadmill else a
+            if not _seen(raw[f"heel_{o}"], t0, rate, when):
+                continue               # the other heel unseen: no length, no width
+            heel_s = _at(pts[f"heel_{s}"][:, :2], t0, rate, [t])[0]
+            heel_o = _at(pts[f"heel_{o}"][:, :2], t0, rate, [when])[0]
+            u = _at(u_all, t0, rate, [t])[0]
+            u = u / max(float(np.linalg.norm(u)), 1e-12)
+            d = heel_s - heel_o
+            v["step_length_m"].append(float(d @ u))
+            after = hs[o][(hs[o] > t) & (hs[o] < t + BOUNDS["step_time_s"].high)]
+            if len(after) and _seen(raw[f"heel_{o}"], t0, rate, after[0]) and not treadmill:
+                line = _at(pts[f"heel_{o}"][:, :2], t0, rate, [after[0]])[0] - heel_o
                 n = np.linalg.norm(line)
                 w = abs(line[0] * d[1] - line[1] * d[0]) / n if n > 1e-9 else np.nan
             else:
-                w = abs(u[k][0] * d[1] - u[k][1] * d[0])
+                w = abs(u[0] * d[1] - u[1] * d[0])
             v["step_width_m"].append(float(w))
         values[s] = {k: np.asarray(x, float) for k, x in v.items()}
     per_side = {s: {k: _stats(x) for k, x in values[s].items()} for s in "LR"}
-    strides = np.concatenate([values[s]["stride_length_m"] for s in "LR"])
-    times = np.concatenate([values[s]["stride_time_s"] for s in "LR"])
+    strides = np.concatenate([values[s]["stride_time_s"] for s in "LR"])
     steps = np.concatenate([values[s]["step_time_s"] for s in "LR"])
-    speed = float(np.nanmean(strides) / np.nanmean(times)) if len(times) else float("nan")
-    cadence = float(60.0 / np.nanmean(steps)) if len(steps) else float("nan")
+    if len(strides):
+        cadence = float(120.0 / np.mean(strides))
+    else:
+        cadence = float(60.0 / np.mean(steps)) if len(steps) else float("nan")
+        if len(steps):
+            notes.append("no whole stride: cadence from the steps seen")
+    speed = belt if treadmill else _pelvis_speed(pts["pelvis"], gait, t0, rate)
     si = {k: symmetry_index(per_side["R"][k][0], per_side["L"][k][0]) for k in PARAMETERS}
-    return SpatioTemporal(per_side, values, speed, cadence, si)
+    out = SpatioTemporal(per_side, values, speed, cadence, si, gait, {}, belt, tuple(notes))
+    if not validate:
+        return out
+    height = trial.subject.height_m if trial.subject is not None else None
+    return replace(out, withheld=check_parameters(out.measured(), height_m=height,
+                                                  treadmill=treadmill))
+
+
+def _nothing(gait: GaitCheck) -> SpatioTemporal:
+    """The parameters of a trial without walking: none."""
+    nan = (float("nan"), float("nan"))
+    per_side = {s: {k: nan for k in PARAMETERS} for s in "LR"}
+    values = {s: {k: np.empty(0) for k in PARAMETERS} for s in "LR"}
+    return SpatioTemporal(per_side, values, float("nan"), float("nan"),
+                          {k: float("nan") for k in PARAMETERS}, gait)
+
+
+def _pelvis_speed(pelvis: np.ndarray, gait: GaitCheck, t0: float, rate: float) -> float:
+    """The pelvis' mean horizontal speed over the accepted strides (else steps), NaN
+    without either.
+
+    The velocity is averaged over a centred window of one stride (the median accepted
+    stride time, else two steps) before its magnitude is taken, so that the pelvis'
+    side-to-side sway cancels while a turn is followed.  Unlike stride length over
+    stride time it barely depends on where the events fall: a heel strike placed a
+    frame late shortens the stride but not the pelvis' speed.
+    """
+    strides = gait.accepted_strides()
+    spans = [(x.start_s, x.end_s) for x in strides] or \
+            [(x.start_s, x.end_s) for x in gait.accepted_steps()]
+    if not spans:
+        return float("nan")
+    period = (np.median([x.duration_s for x in strides]) if strides else
+              2 * np.median([b - a for a, b in spans]))
+    p = pelvis[:, :2]
+    v = np.gradient(p, axis=0) * rate
+    w = max(1, int(round(period * rate)))
+    kernel = np.ones(w) / w
+    finite = np.isfinite(v).all(axis=1)
+    vv = np.where(finite[:, None], v, 0.0)
+    num = np.column_stack([np.convolve(vv[:, k], kernel, mode="same") for k in range(2)])
+    den = np.convolve(finite.astype(float), kernel, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        speed = np.linalg.norm(num, axis=1) / den
+    speed[den < 0.9] = np.nan                 # windows reaching past the data or a gap
+    t = t0 + np.arange(len(p)) / rate
+    inside = np.zeros(len(p), bool)
+    for a, b in spans:
+        inside |= (t >= a) & (t <= b)
+    ok = inside & np.isfinite(speed)
+    if not ok.any():                          # spans too short for the window: chords
+        a, b = np.array(spans).T
+        travel = np.linalg.norm(_at(p, t0, rate, b) - _at(p, t0, rate, a), axis=1)
+        good = np.isfinite(travel)
+        return float(travel[good].sum() / (b - a)[good].sum()) if good.any() else np.nan
+    return float(np.mean(speed[ok]))
+
+
+def _swing_direction(pts: dict[str, np.ndarray], gait: GaitCheck, t0: float, rate: float
+                     ) -> np.ndarray:
+    """The walking direction on a treadmill: where the swinging heels go (unit
+    ``(2,)``), from toe off to heel strike over the accepted steps."""
+    d = np.zeros(2)
+    for step in gait.accepted_steps():
+        a, b = _at(pts[f"heel_{step.side}"][:, :2], t0, rate, [step.toe_off_s, step.end_s])
+        if np.isfinite(a).all() and np.isfinite(b).all():
+            d += b - a
+    n = float(np.linalg.norm(d))
+    return d / n if n > 0 else np.array([1.0, 0.0])
 
 
 def bone_lengths(motion: Motion, segments: dict[str, tuple[str, str]] = SEGMENTS

@@ -34,6 +34,8 @@ from gaitscope.gait.cycles import segment_cycles
 from gaitscope.gait.events import ZeniEvents, match_events, with_foot_stand_ins
 from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
 from gaitscope.gait.parameters import SpatioTemporal, bone_lengths, spatiotemporal
+from gaitscope.gait.strides import GaitCheck, check_gait
+from gaitscope.gait.validity import check_segments, parameter_label
 from gaitscope.kinematics.frames import z_up
 from gaitscope.kinematics.pig import PlugInGait, has_pig_markers
 from gaitscope.kinematics.sagittal import (
@@ -56,7 +58,7 @@ from gaitscope.results.layout import ANALYSIS_C3D, ANGLES_CSV, ANGLES_MOT, writt
 from gaitscope.skeleton import pose_model_labels_to_canonical
 
 __all__ = ["Analysis", "analyze_trial", "write_analysis", "analysis_row", "analysis_summary",
-           "measurements_from", "SETUP"]
+           "gait_line", "measurements_from", "SETUP"]
 
 _SOURCE = "analyze"
 _METRICS = ("stride_length_m", "step_length_m", "stride_time_s", "stance_pct",
@@ -87,6 +89,11 @@ class Analysis:
         events against them, and counts missed and false.
     gaps_filled
         Point → frames filled by the gap filling; empty without it.
+    gait
+        The gait check: walking or not, and the strides and steps accepted
+        (:func:`gaitscope.gait.strides.check_gait`).
+    bones_withheld
+        Segment → why its length is withheld (:func:`~gaitscope.gait.validity.check_segments`).
     """
 
     trial: Trial
@@ -97,6 +104,15 @@ class Analysis:
     gps: dict[str, tuple[float, dict[str, float]]] = field(default_factory=dict)
     event_check: dict[str, float] = field(default_factory=dict)
     gaps_filled: dict[str, int] = field(default_factory=dict)
+    gait: GaitCheck | None = None
+    bones_withheld: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def withheld(self) -> dict[str, str]:
+        """Every withheld value (parameter key or ``bone_lengths_m.<segment>``) → why."""
+        out = dict(self.parameters.withheld) if self.parameters is not None else {}
+        out.update({f"bone_lengths_m.{k}": v for k, v in self.bones_withheld.items()})
+        return out
 
 
 # -- the analysis ------------------------------------------------------------------------
@@ -150,14 +166,18 @@ def _event_check(detected: Events, recorded: Events | None, trial: Trial) -> dic
             **{f"{k}_false": float(v) for k, v in match.false.items()}}
 
 
-def _cycles_and_gps(angles: Angles, events: Events, out: Analysis) -> None:
-    """Per side: the cycles of every angle and the Gait Profile Score of those seen
-    throughout a cycle (into ``out``)."""
+def _cycles_and_gps(angles: Angles, events: Events, gait: GaitCheck, out: Analysis) -> None:
+    """Per side: the cycles of every angle over the strides the gait check accepted,
+    and the Gait Profile Score of the angles seen throughout a cycle (into ``out``)."""
     for side in "LR":
         try:
-            cyc, _, _ = segment_cycles(angles, events, side)
+            cyc, start, _ = segment_cycles(angles, events, side)
         except InvalidInput:
             continue
+        accepted = np.array([x.start_s for x in gait.accepted_strides(side)])
+        keep = np.array([len(accepted) > 0 and bool(np.isclose(accepted, t).any())
+                         for t in start], bool)
+        cyc = cyc[keep] if len(cyc) else cyc
         out.cycles[side] = (cyc, angles.names)
         variables = {}
         for var in GPS_VARIABLES:
@@ -174,7 +194,8 @@ def _cycles_and_gps(angles: Angles, events: Events, out: Analysis) -> None:
 def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool = False,
                   marker_diameter_m: float | None = None, cutoff_hz: float | None = None,
                   detect_events: bool = True, measurements: dict[str, float] | None = None,
-                  fill_gaps_s: float | None = None) -> Analysis:
+                  fill_gaps_s: float | None = None,
+                  treadmill_speed_m_s: float | None = None) -> Analysis:
     """Analyse one walking trial (module notes).
 
     Parameters
@@ -199,6 +220,14 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
         Fill gaps of each trajectory up to this long (cubic spline,
         :func:`~gaitscope.filters.fill_gaps`) before filtering; the frames filled per
         point are reported (:attr:`Analysis.gaps_filled`).  ``None``: no filling.
+    treadmill_speed_m_s
+        The belt's speed when the walk is on a treadmill (the gait check finds it); by
+        default it is measured from the standing foot.
+
+    Only the strides and steps the gait check accepts are measured; without walking
+    no spatiotemporal parameter is given (:attr:`Analysis.gait` says why), and values
+    outside their physiological bounds or inconsistent with the trial's others are
+    withheld with their reasons (:attr:`Analysis.withheld`).
     """
     stand_in = False
     if not has_pig_markers(trial):
@@ -225,11 +254,16 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     out = Analysis(trial.replace(angles=angles, events=events), model, gaps_filled=filled)
     if detect_events:
         out.event_check = _event_check(events, recorded, trial)
-    _cycles_and_gps(angles, events, out)
-    out.parameters = spatiotemporal(out.trial, events=events)
+    out.gait = check_gait(trial.motion, events)
+    _cycles_and_gps(angles, events, out.gait, out)
+    out.parameters = spatiotemporal(out.trial, events=events, gait=out.gait,
+                                    treadmill_speed_m_s=treadmill_speed_m_s)
     if model == "joint-centres":
         out.bone_lengths_m = {k: (float(v[0]), float(v[1]))
                               for k, v in bone_lengths(trial.motion).items()}
+        height = trial.subject.height_m if trial.subject is not None else None
+        out.bones_withheld = check_segments({k: v[0] for k, v in out.bone_lengths_m.items()},
+                                            height_m=height)
     return out
 
 
@@ -241,10 +275,14 @@ def _parameters_doc(result: Analysis) -> dict[str, Any]:
         "parameters": result.parameters.as_dict() if result.parameters is not None else {},
         "gps_deg": {s: g for s, (g, _) in result.gps.items()},
         "gvs_deg": {s: v for s, (_, v) in result.gps.items()},
-        "bone_lengths_m": result.bone_lengths_m,
+        "bone_lengths_m": {k: (None, None) if k in result.bones_withheld else v
+                           for k, v in result.bone_lengths_m.items()},
         "event_check": result.event_check,
         "n_cycles": {s: int(c.shape[0]) for s, (c, _) in result.cycles.items()},
         "gaps_filled": result.gaps_filled,
+        "gait_check": result.gait.as_dict() if result.gait is not None else None,
+        "withheld": result.withheld,
+        "notes": list(result.parameters.notes) if result.parameters is not None else [],
     }
 
 
@@ -281,6 +319,9 @@ def analysis_row(result: Analysis) -> tuple[dict[str, Any], list[str]]:
                            "speed_m_s": _finite(p.get("speed_m_s")),
                            "cadence_steps_min": _finite(p.get("cadence_steps_min"))}
     flags = []
+    if result.gait is not None and not result.gait.walking:
+        flags.append("no_gait")
+    flags += [f"withheld_{k}" for k in result.withheld if not k.endswith("_sd")]
     for side in "LR":
         n = int(result.cycles[side][0].shape[0]) if side in result.cycles else 0
         row[f"n_cycles_{side}"] = n
@@ -299,31 +340,63 @@ def analysis_row(result: Analysis) -> tuple[dict[str, Any], list[str]]:
     return row, flags
 
 
+def gait_line(result: Analysis) -> str:
+    """One sentence on the trial's gait: speed, cadence and events (withheld ones
+    said so), or why no gait was found."""
+    p, gait = result.parameters, result.gait
+    n = len(result.trial.events)
+    if gait is not None and not gait.walking:
+        return f"no gait found: {gait.reason}; no spatiotemporal parameter is given ({n} events)"
+    withheld = result.withheld
+
+    def said(key: str, fmt: str, unit: str) -> str:
+        v = p.measured()[key] if p else np.nan
+        return "withheld" if key in withheld else (f"{v:{fmt}} {unit}" if np.isfinite(v)
+                                                   else "not measured")
+
+    mode = " on a treadmill" if gait is not None and gait.mode == "treadmill" else ""
+    return (f"speed {said('speed_m_s', '.3f', 'm/s')}, cadence "
+            f"{said('cadence_steps_min', '.1f', 'steps/min')}, {n} events{mode}")
+
+
 def analysis_summary(result: Analysis, title: str) -> Summary:
-    """The command line's table of the spatiotemporal parameters and GPS, and its line
-    of speed, cadence and events."""
-    p = result.parameters
+    """The command line's table of the spatiotemporal parameters and GPS, its line of
+    speed, cadence and events, and every withheld value with its reason; without
+    walking, the reason instead of the numbers."""
+    p, gait = result.parameters, result.gait
+    walking = gait is None or gait.walking
     table = SummaryTable(f"{title} — {result.model} model", ("parameter", "left", "right"))
     units = {"stride_length_m": "m", "step_length_m": "m", "stride_time_s": "s",
              "stance_pct": "%", "double_support_pct": "%", "step_width_m": "m"}
-    for name in _METRICS:
+    withheld = result.withheld
+    for name in _METRICS if walking else ():
         cells = []
         for s in "LR":
             mean, sd = p.per_side[s].get(name, (np.nan, np.nan)) if p else (np.nan, np.nan)
-            cells.append(f"{mean:.3f} ± {sd:.3f} {units[name]}")
+            if f"{name}_{s}_mean" in withheld:
+                cells.append("withheld")
+            else:
+                cells.append(f"{mean:.3f} ± {sd:.3f} {units[name]}" if np.isfinite(mean)
+                             else "—")
         table.rows.append((name.replace("_", " "), *cells))
     table.rows.append(("GPS", *(f"{result.gps[s][0]:.2f}°" if s in result.gps else "—"
                                 for s in "LR")))
-    speed = p.speed_m_s if p else np.nan
-    cadence = p.cadence_steps_min if p else np.nan
-    lines = [f"speed {speed:.3f} m/s, cadence {cadence:.1f} steps/min, "
-             f"{len(result.trial.events)} events"]
+    lines, notes = [gait_line(result)], list(p.notes) if p is not None and walking else []
+    if gait is not None and walking:
+        n = {s: len(gait.accepted_strides(s)) for s in "LR"}
+        total = {s: sum(x.side == s for x in gait.strides) for s in "LR"}
+        if any(n[s] < total[s] for s in "LR"):
+            lines.append("strides measured: " + ", ".join(
+                f"{'left' if s == 'L' else 'right'} {n[s]} of {total[s]}" for s in "LR")
+                + " (the others incomplete or implausible: see parameters.json)")
     ec = result.event_check
     if ec:
         lines.append(f"events vs the file's: heel strike median "
                      f"{ec['heel_strike_median_abs_ms']:.1f} ms, toe off "
                      f"{ec['toe_off_median_abs_ms']:.1f} ms")
-    return Summary([table], lines)
+    shown = [k for k in withheld if not k.endswith("_sd")]
+    return Summary([table], lines, notes,
+                   withheld=[f"{parameter_label(k)}: {withheld[k]}" for k in shown])
 
 
 # -- the set-up ----------------------------------------------------------------------------

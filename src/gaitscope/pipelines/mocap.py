@@ -41,7 +41,9 @@ from gaitscope.pipelines.analyze import (
     MEASURE,
     Analysis,
     analysis_row,
+    analysis_summary,
     analyze_trial,
+    gait_line,
     measurements_from,
     write_analysis,
 )
@@ -469,9 +471,10 @@ def _summary(result: MocapResult | list[MocapResult], inputs: Mapping[str, Any])
         out = Summary(lines=[f"{len(result)} people found"])
         for k, r in enumerate(result):
             a = r.analysis
-            out.lines.append(f"person {k + 1}: {a.model} angles, speed "
-                             f"{a.parameters.speed_m_s:.2f} m/s, {len(a.trial.events)} events "
-                             f"→ person_{k + 1}")
+            out.lines.append(f"person {k + 1}: {a.model} angles; {gait_line(a)} → "
+                             f"person_{k + 1}")
+            out.withheld += [f"person {k + 1}: {w}" for w in
+                             analysis_summary(a, f"person {k + 1}").withheld]
         return out
     q = result.quality
     out = Summary(lines=[
@@ -484,10 +487,11 @@ def _summary(result: MocapResult | list[MocapResult], inputs: Mapping[str, Any])
     cov = q["coverage_pct"]
     out.lines.append(f"{len(cov)} points, seen {min(cov.values()):.0f}–{max(cov.values()):.0f} "
                      "% of frames")
-    a = result.analysis
-    out.lines.append(f"{a.model} angles; speed {a.parameters.speed_m_s:.3f} m/s, cadence "
-                     f"{a.parameters.cadence_steps_min:.1f} steps/min, {len(a.trial.events)} "
-                     "events")
+    gait = analysis_summary(result.analysis, "capture")
+    out.tables += gait.tables
+    out.lines += gait.lines
+    out.notes += gait.notes
+    out.withheld += gait.withheld
     return out
 
 

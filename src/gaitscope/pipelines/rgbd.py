@@ -26,7 +26,13 @@ from gaitscope.errors import InvalidInput
 from gaitscope.io.depth import read_rgbd_frames
 from gaitscope.io.openpose import read_openpose
 from gaitscope.io.tum import read_tum_poses
-from gaitscope.pipelines.analyze import Analysis, analysis_row, analyze_trial, write_analysis
+from gaitscope.pipelines.analyze import (
+    Analysis,
+    analysis_row,
+    analysis_summary,
+    analyze_trial,
+    write_analysis,
+)
 from gaitscope.pipelines.setup import (
     Input,
     Option,
@@ -310,9 +316,11 @@ def _summary(result: RGBDResult, inputs: Mapping[str, Any]) -> Summary:
                          f"localization {np.median(result.localization_ms):.1f} ms)"],
                   notes=list(result.notes))
     if result.analysis is not None:
-        p = result.analysis.parameters
-        out.lines.append(f"speed {p.speed_m_s:.3f} m/s, cadence {p.cadence_steps_min:.1f} "
-                         f"steps/min, {len(result.analysis.trial.events)} events")
+        gait = analysis_summary(result.analysis, Path(inputs["color"]).parent.name or "rgbd")
+        out.tables += gait.tables
+        out.lines += gait.lines
+        out.notes += gait.notes
+        out.withheld += gait.withheld
     return out
 
 

@@ -202,11 +202,14 @@ class Summary:
         Sentences, after the tables.
     notes
         Warnings for the user (shown highlighted).
+    withheld
+        Values measured but withheld, each with its reason (shown prominently).
     """
 
     tables: list[SummaryTable] = field(default_factory=list)
     lines: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    withheld: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from gaitscope import io
 from gaitscope.data import Camera, Keypoints2D, Pressure
 from gaitscope.detect.pose import MediaPipePose, detect_frames
 from gaitscope.errors import InvalidInput
+from gaitscope.gait.validity import check_segments
 from gaitscope.io.corners import read_frame_corners
 from gaitscope.io.openpose import read_openpose
 from gaitscope.io.video import iter_frames
@@ -57,8 +58,10 @@ from gaitscope.tactile import (
     walkway_rays,
     walkway_to_camera,
 )
+from gaitscope.tactile.side import footprint_offsets_px
 
-__all__ = ["WalkwayResult", "run_walkway", "write_walkway", "walkway_row", "SETUP"]
+__all__ = ["WalkwayResult", "run_walkway", "write_walkway", "walkway_row",
+           "check_walkway_bones", "SETUP"]
 
 _SOURCE = "walkway"
 
@@ -87,6 +90,11 @@ class WalkwayResult:
         The walkway's steps: side, start, end, M (walkway metres).
     notes
         Warnings.
+    withheld
+        ``"paper.<bone>"`` / ``"least_squares.<bone>"`` → why that length is withheld
+        (:func:`check_walkway_bones`).
+    side
+        The camera's side used.
     """
 
     t1_s: float
@@ -99,6 +107,8 @@ class WalkwayResult:
     fit_sd_m: dict[str, float] | None
     steps: list[dict[str, Any]]
     notes: list[str] = field(default_factory=list)
+    withheld: dict[str, str] = field(default_factory=dict)
+    side: str = "R"
 
 
 def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
@@ -111,7 +121,8 @@ def _uv(keypoints: Keypoints2D, names: tuple[str, ...]) -> np.ndarray:
 
 def _check(keypoints: Keypoints2D, corners_px: np.ndarray, side: str) -> np.ndarray:
     if side not in ("R", "L"):
-        raise InvalidInput(f"expected 'R' or 'L', got {side!r}", source=_SOURCE, field="side")
+        raise InvalidInput(f"expected 'R', 'L' or 'auto', got {side!r}", source=_SOURCE,
+                           field="side")
     if not isinstance(keypoints, Keypoints2D) or keypoints.n_cameras != 1:
         raise InvalidInput("expected the 2D keypoints of one camera", source=_SOURCE,
                            field="keypoints")
@@ -186,10 +197,46 @@ def _least_squares(fa: FootprintAnalysis, tf: TemporalFusion, camera: Camera,
             dict(zip(LENGTH_NAMES, map(float, fit.lengths_sd_m_), strict=True)))
 
 
+def _camera_side(fa: FootprintAnalysis, tf: TemporalFusion, keypoints: Keypoints2D,
+                 corners_px: np.ndarray, size: tuple[float, float], side: str,
+                 notes: list[str]) -> str:
+    """The camera's side: the one that puts the footprints under the feet
+    (:func:`~gaitscope.tactile.side.footprint_offsets_px`); ``side`` given and
+    contradicted by the footprints, or ``"auto"`` and undecided, is an error."""
+    off = footprint_offsets_px(fa, tf.offset_s_, keypoints, corners_px, size)
+    if not all(np.isfinite(v) for v in off.values()):
+        if side == "auto":
+            raise InvalidInput("no whole footprint is seen planted by the camera, so its "
+                               "side cannot be told; give --side R or L", source=_SOURCE,
+                               field="side")
+        notes.append("the camera's side could not be checked against the footprints")
+        return side
+    words = {"R": "right", "L": "left"}
+    best = min(off, key=off.get)
+    other = "L" if best == "R" else "R"
+    clear = off[best] < 0.5 * off[other]
+    if side == "auto":
+        if not clear:
+            raise InvalidInput(f"the footprints fit the image about as well from either side "
+                               f"({off['R']:.0f} px right, {off['L']:.0f} px left); give "
+                               "--side R or L", source=_SOURCE, field="side")
+        notes.append(f"camera on the walker's {words[best]}: the footprints fall under the "
+                     f"feet within {off[best]:.0f} px (from the {words[other]}: "
+                     f"{off[other]:.0f} px)")
+        return best
+    if clear and best != side:
+        raise InvalidInput(f"the camera looks to be on the walker's {words[best]}, not the "
+                           f"{words[side]}: from the {words[best]} the footprints fall under "
+                           f"the feet within {off[best]:.0f} px, from the {words[side]} "
+                           f"{off[side]:.0f} px away; run with --side {best} (or --side auto)",
+                           source=_SOURCE, field="side")
+    return side
+
+
 def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
                 corners_px: np.ndarray, *, frame_size_m: tuple[float, float] = (2.035, 0.455),
                 sensing_offset_m: tuple[float, float] | None = None, focal_m: float = 0.027,
-                side: str = "R", fit_pass: bool = True, pass_step: int = 2,
+                side: str = "auto", fit_pass: bool = True, pass_step: int = 2,
                 refine_clock: bool = True, smooth: bool = False,
                 distance_cutoff_hz: float = 3.0, stance_cutoff_hz: float = 4.0
                 ) -> WalkwayResult:
@@ -211,7 +258,9 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
     focal_m
         The lens' focal length in metres (seed 000: 27 mm), for the image-plane units.
     side
-        ``"R"`` (camera on the walker's right) or ``"L"``.
+        ``"R"`` (camera on the walker's right), ``"L"``, or ``"auto"``: the side that
+        puts each footprint under the foot that made it in the image (a side given is
+        checked the same way; one the footprints contradict is refused).
     fit_pass, pass_step
         Also run the least-squares fit (beyond the paper) on every ``pass_step``-th
         camera frame showing at least 4 of the 12 joints; joints a detector hides drop
@@ -224,7 +273,7 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         stance refinement) at these cut-offs first, for detector keypoints (measured on
         the twin's noisy keypoints, ``bench/walkway_twin.py``); off: raw, as the paper.
     """
-    corners_px = _check(keypoints, corners_px, side)
+    corners_px = _check(keypoints, corners_px, "R" if side == "auto" else side)
     L, W = (float(v) for v in frame_size_m)
     if sensing_offset_m is None:
         rows, cols = pressure.kpa.shape[1:]
@@ -242,6 +291,7 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
         keypoints, fa.equal_load_s_, steps=stance if refine_clock else None,
         roi_x_px=sensing_columns(pressure, corners_px, L, W, sensing_offset_m))
     size = np.array([L, W])
+    side = _camera_side(fa, tf, keypoints, corners_px, (L, W), side, notes)
     frames, m_walkway = _equal_load_frames(fa, tf, keypoints, side, size)
     uv = _uv(keypoints, JOINTS_2D)
     dev, g, per_frame = _paper_lengths(camera, corners_px, uv, frames, m_walkway, side,
@@ -253,7 +303,50 @@ def run_walkway(pressure: Pressure, keypoints: Keypoints2D, camera: Camera,
     steps = [{"side": s.side, "start_s": float(s.start_s), "end_s": float(s.end_s),
               "m_m": [float(v) for v in s.m_m]} for s in fa.steps_]
     return WalkwayResult(float(tf.offset_s_), dev, tuple(float(v) for v in g), frames, paper,
-                         per_frame, fit_l, fit_sd, steps, notes)
+                         per_frame, fit_l, fit_sd, steps, notes,
+                         check_walkway_bones(paper, fit_l, fit_sd), side)
+
+
+def check_walkway_bones(paper: dict[str, float], fit: dict[str, float] | None,
+                        fit_sd: dict[str, float] | None, *, height_m: float | None = None,
+                        tolerance: float = 0.10) -> dict[str, str]:
+    """Why each of the walkway's bone lengths is withheld.
+
+    Each length must lie in its physiological range
+    (:func:`gaitscope.gait.validity.check_segments`).  Where the two methods disagree
+    by more than ``tolerance`` (and three standard deviations of the fit), the
+    least-squares length is the one kept: on the twin it is within 0.3–2.4 mm median
+    per bone, the equal-load frames' within 0.8–14 mm (``bench/walkway_twin.py``); the
+    paper's is withheld.
+
+    Returns
+    -------
+    dict
+        ``"paper.<bone>"`` / ``"least_squares.<bone>"`` → reason.
+    """
+    out = {f"paper.{k}": v for k, v in check_segments(paper, height_m=height_m).items()}
+    if fit:
+        out.update({f"least_squares.{k}": v
+                    for k, v in check_segments(fit, height_m=height_m).items()})
+        for bone, a in paper.items():
+            b = fit.get(bone, np.nan)
+            sd = (fit_sd or {}).get(bone, 0.0)
+            if (np.isfinite(a) and np.isfinite(b) and f"least_squares.{bone}" not in out
+                    and abs(a - b) > max(tolerance * b, 3 * sd)):
+                out.setdefault(f"paper.{bone}",
+                               f"{a * 1e3:.0f} mm disagrees with the least-squares "
+                               f"{b * 1e3:.0f} ± {sd * 1e3:.0f} mm over the whole pass, "
+                               "which is the one to trust")
+    return out
+
+
+def _shown(lengths: dict[str, float] | None, method: str, result: WalkwayResult
+           ) -> dict[str, float] | None:
+    """``lengths`` with the withheld ones NaN."""
+    if lengths is None:
+        return None
+    return {k: float("nan") if f"{method}.{k}" in result.withheld else v
+            for k, v in lengths.items()}
 
 
 def write_walkway(result: WalkwayResult, folder: str | os.PathLike[str]) -> list[Path]:
@@ -266,10 +359,13 @@ def write_walkway(result: WalkwayResult, folder: str | os.PathLike[str]) -> list
 
     doc = {"t1_s": result.t1_s, "eq2_deviation": result.eq2_deviation,
            "gammas": list(result.gammas), "equal_load_frames": result.frames.tolist(),
-           "bone_lengths_mm_paper": mm(result.paper_lengths_m),
-           "bone_lengths_mm_least_squares": mm(result.fit_lengths_m),
-           "bone_lengths_sd_mm_least_squares": mm(result.fit_sd_m),
-           "steps": result.steps, "notes": result.notes}
+           "camera_side": result.side,
+           "bone_lengths_mm_paper": mm(_shown(result.paper_lengths_m, "paper", result)),
+           "bone_lengths_mm_least_squares": mm(_shown(result.fit_lengths_m, "least_squares",
+                                                      result)),
+           "bone_lengths_sd_mm_least_squares": mm(_shown(result.fit_sd_m, "least_squares",
+                                                         result)),
+           "withheld": result.withheld, "steps": result.steps, "notes": result.notes}
     return [write_json(folder, BONES_JSON, doc)]
 
 
@@ -279,11 +375,14 @@ def walkway_row(result: WalkwayResult) -> tuple[dict[str, Any], list[str]]:
     def mm(v: float) -> float | None:
         return 1e3 * float(v) if np.isfinite(v) else None
 
+    paper = _shown(result.paper_lengths_m, "paper", result) or {}
+    fit = _shown(result.fit_lengths_m, "least_squares", result) or {}
     row = {"model": "walkway", "t1_s": result.t1_s if np.isfinite(result.t1_s) else None,
            "eq2_deviation": result.eq2_deviation,
-           **{f"bone_{k}_mm": mm(v) for k, v in result.paper_lengths_m.items()},
-           **{f"bone_{k}_ls_mm": mm(v) for k, v in (result.fit_lengths_m or {}).items()}}
+           **{f"bone_{k}_mm": mm(v) for k, v in paper.items()},
+           **{f"bone_{k}_ls_mm": mm(v) for k, v in fit.items()}}
     flags = ["eq2_off"] if result.eq2_deviation > 0.05 else []
+    flags += [f"withheld_{k}" for k in result.withheld]
     if result.notes:
         flags.append("notes")
     return row, flags
@@ -320,15 +419,20 @@ def _summary(result: WalkwayResult, inputs: Mapping[str, Any]) -> Summary:
     table = SummaryTable("bone lengths, mm", ("bone", "equal-load frames (median)",
                                               "least squares ± SD"))
     fit_l, fit_sd = result.fit_lengths_m or {}, result.fit_sd_m or {}
+    w = result.withheld
     for bone in dict.fromkeys([*result.paper_lengths_m, *fit_l]):
-        ls = mm(fit_l.get(bone))
-        if ls != "—":
+        ls = "withheld" if f"least_squares.{bone}" in w else mm(fit_l.get(bone))
+        if ls not in ("—", "withheld"):
             ls += f" ± {mm(fit_sd.get(bone))}"
-        table.rows.append((bone.replace("_", " "), mm(result.paper_lengths_m.get(bone)), ls))
+        paper = "withheld" if f"paper.{bone}" in w else mm(result.paper_lengths_m.get(bone))
+        table.rows.append((bone.replace("_", " "), paper, ls))
     line = (f"T1 = {result.t1_s:.3f} s (walkway time of the first camera frame); eq. (2) "
             f"deviation {100 * result.eq2_deviation:.2f} %; {len(result.steps)} steps, "
             f"{len(result.frames)} equal-load frames")
-    return Summary([table], [line], list(result.notes))
+    method = {"paper": "equal-load frames", "least_squares": "least squares"}
+    withheld = [f"{k.split('.')[1].replace('_', ' ')} ({method[k.split('.')[0]]}): {v}"
+                for k, v in w.items()]
+    return Summary([table], [line], list(result.notes), withheld=withheld)
 
 
 SETUP = Setup(
@@ -347,8 +451,9 @@ SETUP = Setup(
     ),
     options=(
         Option("rate_hz", "Camera frame rate, Hz.", 30.0),
-        Option("side", "R: camera on the walker's right; L: left.",
-               default_of(run_walkway, "side"), str, choices=("R", "L")),
+        Option("side", "R: camera on the walker's right; L: left; auto: found from where "
+               "the footprints fall in the image.", default_of(run_walkway, "side"), str,
+               choices=("auto", "R", "L")),
         Option("smooth", "Low-pass the feet distance and the foot tracks for detector "
                "keypoints; --raw as the paper.", default_of(run_walkway, "smooth"), bool,
                flag="--smooth/--raw"),

@@ -123,6 +123,8 @@ def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] |
                  "L": sec.fmt((gvs.get("L") or {}).get(f"{v}_l"), 2),
                  "R": sec.fmt((gvs.get("R") or {}).get(f"{v}_r"), 2)} for v in GPS_VARIABLES]
     params = data.parameters
+    withheld = data.withheld
+    checks = sec.check_rows(data)
     return {
         "key": key, "name": data.name,
         "path": shown_path if shown_path is not None else str(data.path), "setup": data.kind,
@@ -135,10 +137,12 @@ def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] |
                             default=None),
         "warnings": sec.warnings_of(data, points),
         "has_analysis": data.analysis is not None,
-        "overall": [("speed_m_s", "Walking speed (m/s)", sec.fmt(params.get("speed_m_s"), 2)),
-                    ("cadence_steps_min", "Cadence (steps/min)",
-                     sec.fmt(params.get("cadence_steps_min"), 1))],
-        "spatiotemporal": sec.spatiotemporal_rows(params) if params else [],
+        "overall": [(k, label, "withheld" if k in withheld else sec.fmt(params.get(k), d))
+                    for k, label, d in (("speed_m_s", "Walking speed (m/s)", 2),
+                                        ("cadence_steps_min", "Cadence (steps/min)", 1))],
+        "spatiotemporal": (sec.spatiotemporal_rows(params, withheld)
+                           if params and not checks["no_gait"] else []),
+        "checks": checks,
         "gps": {s: sec.fmt(gps.get(s), 2) for s in "LR"}, "gvs_rows": gvs_rows,
         "bones": sec.bone_rows(data.bones) if data.bones is not None else None,
         "segments": sec.segment_rows(data.analysis),

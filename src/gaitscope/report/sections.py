@@ -26,11 +26,12 @@ import numpy as np
 from gaitscope.data import Events
 from gaitscope.errors import InvalidInput
 from gaitscope.gait.parameters import PARAMETERS
+from gaitscope.gait.validity import parameter_label
 from gaitscope.results import ResultData
 
 __all__ = ["NORMAL_RANGES", "NORMAL_RANGES_SOURCE", "spatiotemporal_rows",
            "quality_facts", "point_rows", "bone_rows", "segment_rows", "classify_trial",
-           "warnings_of", "fmt"]
+           "warnings_of", "fmt", "check_rows"]
 
 NORMAL_RANGES: dict[str, tuple[float, float]] = {
     "speed_m_s": (1.0, 1.6),
@@ -71,12 +72,15 @@ def fmt(value: Any, decimals: int = 2) -> str | None:
     return f"{v:.{decimals}f}" if np.isfinite(v) else None
 
 
-def spatiotemporal_rows(params: dict[str, float]) -> list[dict[str, Any]]:
+def spatiotemporal_rows(params: dict[str, float], withheld: dict[str, str] | None = None
+                        ) -> list[dict[str, Any]]:
     """One row per parameter: label, unit, per side mean and SD, symmetry index and the
     normal range, each value with the ``parameters.json`` key it shows.
 
-    Rows whose values are all missing are kept (their cells say "–").
+    Rows whose values are all missing are kept (their cells say "–"); a withheld value
+    (key of ``withheld``) says "withheld".
     """
+    withheld = withheld or {}
     rows = []
     for name in PARAMETERS:
         label, unit, d = _LABELS[name]
@@ -85,7 +89,8 @@ def spatiotemporal_rows(params: dict[str, float]) -> list[dict[str, Any]]:
         for side in "LR":
             for stat in ("mean", "sd"):
                 key = f"{name}_{side}_{stat}"
-                cells[f"{side}_{stat}"] = (key, fmt(params.get(key), d))
+                cells[f"{side}_{stat}"] = (key, "withheld" if key in withheld
+                                           else fmt(params.get(key), d))
         si = f"{name}_symmetry_index_pct"
         mean_l, mean_r = params.get(f"{name}_L_mean"), params.get(f"{name}_R_mean")
         flag = [v is not None and np.isfinite(v) and not lo <= v <= hi
@@ -234,8 +239,13 @@ def bone_rows(bones: dict[str, Any]) -> list[dict[str, Any]]:
     paper = bones.get("bone_lengths_mm_paper") or {}
     fit = bones.get("bone_lengths_mm_least_squares") or {}
     sd = bones.get("bone_lengths_sd_mm_least_squares") or {}
+    withheld = bones.get("withheld") or {}
     names = list(paper) + [n for n in fit if n not in paper]
-    return [{"name": n, "paper": fmt(paper.get(n), 1), "fit": fmt(fit.get(n), 1),
+
+    def cell(values: dict[str, Any], method: str, n: str) -> str | None:
+        return "withheld" if f"{method}.{n}" in withheld else fmt(values.get(n), 1)
+
+    return [{"name": n, "paper": cell(paper, "paper", n), "fit": cell(fit, "least_squares", n),
              "sd": fmt(sd.get(n), 1)} for n in names]
 
 
@@ -245,7 +255,10 @@ def segment_rows(analysis: dict[str, Any] | None) -> list[dict[str, Any]]:
     out = []
     for name, v in ((analysis or {}).get("bone_lengths_m") or {}).items():
         mean, sd = (list(v) + [None, None])[:2] if isinstance(v, list) else (v, None)
-        out.append({"name": name, "mean": fmt(None if mean is None else 1e3 * mean, 1),
+        withheld = f"bone_lengths_m.{name}" in ((analysis or {}).get("withheld") or {})
+        out.append({"name": name,
+                    "mean": "withheld" if withheld else fmt(None if mean is None
+                                                            else 1e3 * mean, 1),
                     "sd": fmt(None if sd is None else 1e3 * sd, 1)})
     return out
 
@@ -320,3 +333,18 @@ def classify_trial(data: ResultData, model_file: str | os.PathLike[str]
     scores, what = _scores(model, X, classes)
     out.update(predicted=str(pred[0]), classes=classes, scores=scores, what=what)
     return out
+
+
+def check_rows(data: ResultData) -> dict[str, Any]:
+    """What the report's box of checks shows: why no gait was found (``None`` when it
+    was) and each withheld value as ``(what, why)``."""
+    g = data.gait_check
+    no_gait = g.get("reason") if g is not None and g.get("mode") == "none" else None
+    withheld = [(parameter_label(k), v) for k, v in data.withheld.items()
+                if not k.endswith("_sd")]
+    method = {"paper": "equal-load frames", "least_squares": "least squares"}
+    for k, v in ((data.bones or {}).get("withheld") or {}).items():
+        m, _, bone = str(k).partition(".")
+        withheld.append((f"{bone.replace('_', ' ')} ({method.get(m, m)})", str(v)))
+    treadmill = g is not None and g.get("mode") == "treadmill"
+    return {"no_gait": no_gait, "withheld": withheld, "treadmill": treadmill}

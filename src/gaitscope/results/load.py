@@ -96,6 +96,18 @@ class ResultData:
         params = (self.analysis or {}).get("parameters") or {}
         return {k: float("nan") if v is None else v for k, v in params.items()}
 
+    @property
+    def withheld(self) -> dict[str, str]:
+        """``parameters.json``'s withheld values: key → reason (empty when none)."""
+        w = (self.analysis or {}).get("withheld") or {}
+        return {str(k): str(v) for k, v in w.items()} if isinstance(w, dict) else {}
+
+    @property
+    def gait_check(self) -> dict[str, Any] | None:
+        """``parameters.json``'s gait check (walking or not, strides accepted), if any."""
+        g = (self.analysis or {}).get("gait_check")
+        return g if isinstance(g, dict) else None
+
     def toe_off_pct(self, side: str) -> np.ndarray:
         """Toe off of ``side`` in % of each of its cycles ``(cycles,)`` (from the events).
 
