@@ -25,10 +25,11 @@ their physiological bounds or inconsistent with the trial's others are then with
 (:mod:`gaitscope.gait.validity`).
 
 On a treadmill (the pelvis stays while the feet swing) the walking direction is where
-the swinging heels go, the stride length is the heel's travel on the belt (its
-displacement plus belt speed × stride time), step length and width are read with both
-heels at the strike, and the speed is the belt's: given, or measured as the speed of
-the standing foot moving backwards in single support.
+the swinging heels go, positions are taken on the belt (a point at rest on it moves
+back at the belt's speed: each heel is moved forward by belt speed × its time), so
+stride and step lengths and widths have their overground meaning, and the speed is the
+belt's: given, or measured as the speed of the standing foot moving backwards in single
+support.
 
 Symmetry index (Robinson, Herzog & Nigg 1987, *J Manipulative Physiol Ther* 10:172):
 ``SI = 100 · (X_R − X_L) / (0.5 · (X_R + X_L))`` percent, on the side means; 0 is
@@ -263,20 +264,21 @@ def spatiotemporal(trial: Trial, *, events: Events | None = None,
             v["step_time_s"].append(t - a)
             if not strides_seen:                # no whole stride of this foot: its steps
                 v["cadence_steps_min"].append(60.0 / (t - a))
-            # overground the other heel stands where it struck; on a belt it moves, so
-            # both heels are taken at this strike
-            when = t if treadmill else a
-            if not _seen(raw[f"heel_{o}"], t0, rate, when):
+            if not _seen(raw[f"heel_{o}"], t0, rate, a):
                 continue               # the other heel unseen: no length, no width
-            heel_s = _at(pts[f"heel_{s}"][:, :2], t0, rate, [t])[0]
-            heel_o = _at(pts[f"heel_{o}"][:, :2], t0, rate, [when])[0]
             u = _at(u_all, t0, rate, [t])[0]
             u = u / max(float(np.linalg.norm(u)), 1e-12)
+            # on a belt, positions on the belt: a point at rest on it moves back at the
+            # belt's speed, so each heel is moved forward by belt × its time
+            belt_at = (lambda tau, u=u: belt * tau * u) if treadmill else (lambda tau: 0.0)
+            heel_s = _at(pts[f"heel_{s}"][:, :2], t0, rate, [t])[0] + belt_at(t)
+            heel_o = _at(pts[f"heel_{o}"][:, :2], t0, rate, [a])[0] + belt_at(a)
             d = heel_s - heel_o
             v["step_length_m"].append(float(d @ u))
             after = hs[o][(hs[o] > t) & (hs[o] < t + BOUNDS["step_time_s"].high)]
-            if len(after) and _seen(raw[f"heel_{o}"], t0, rate, after[0]) and not treadmill:
-                line = _at(pts[f"heel_{o}"][:, :2], t0, rate, [after[0]])[0] - heel_o
+            if len(after) and _seen(raw[f"heel_{o}"], t0, rate, after[0]):
+                line = (_at(pts[f"heel_{o}"][:, :2], t0, rate, [after[0]])[0]
+                        + belt_at(after[0]) - heel_o)
                 n = np.linalg.norm(line)
                 w = abs(line[0] * d[1] - line[1] * d[0]) / n if n > 1e-9 else np.nan
             else:
