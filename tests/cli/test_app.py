@@ -1,5 +1,6 @@
 """The command line: info, convert, demo, and one-line errors with exit code 2."""
 
+import json
 import subprocess
 import sys
 
@@ -204,6 +205,26 @@ def test_simulate_cohort_and_bad_pattern(tmp_path, capsys):
     code, _, err = run(["simulate", "--pattern", "limping", "--out", str(tmp_path / "x")],
                        capsys)
     assert code == 2 and "limping" in err
+
+
+def test_a_subject_balancing_is_no_gait_and_a_belt_speed_is_checked(tmp_path, capsys):
+    """The twin's balance trial (no event, no step): the analysis says no gait was found and
+    gives no spatiotemporal parameter; an impossible belt speed is one error naming it."""
+    code, _, err = run(["simulate", "--scene", "analysis", "--activity", "balance",
+                        "--out", str(tmp_path)], capsys)
+    assert code in (0, None), err
+    code, out, err = run(["analyze", str(tmp_path / "walk.c3d"), "--static",
+                          str(tmp_path / "static.c3d"), "--out", str(tmp_path / "a")], capsys)
+    assert code in (0, None), err
+    assert "no gait found" in " ".join(out.split())
+    doc = json.loads((tmp_path / "a" / "parameters.json").read_text())
+    assert doc["gait_check"]["mode"] == "none" and doc["parameters"]["speed_m_s"] is None
+    code, _, err = run(["analyze", str(tmp_path / "walk.c3d"), "--treadmill-speed-m-s", "40",
+                        "--out", str(tmp_path / "b")], capsys)
+    assert code == 2 and "treadmill_speed_m_s" in err and not (tmp_path / "b").exists()
+    code, _, err = run(["simulate", "--scene", "rgbd", "--activity", "balance",
+                        "--out", str(tmp_path / "c")], capsys)
+    assert code == 2 and "activity" in err
 
 
 def test_analyze_a_real_trial(tmp_path, capsys):

@@ -106,6 +106,10 @@ def simulate(
                                               "drop_foot, supination, pronation.")] = "normal",
     subjects: Annotated[int, typer.Option(help="Cohort: number of subjects.")] = 16,
     repeats: Annotated[int, typer.Option(help="Cohort: repeats per pattern.")] = 8,
+    activity: Annotated[str, typer.Option(
+        help="What the subject does (analysis, stereo and markerless labs): walk, balance "
+             "(standing, shifting the weight and lifting each foot in turn) or treadmill "
+             "(walking on a belt).")] = "walk",
 ) -> None:
     """Render the digital twin's subjects into a lab's sensors, with ground truth."""
     from gaitscope.pipelines.twin import PATTERNS, write_cohort
@@ -120,7 +124,8 @@ def simulate(
         console.print(Text(f"wrote {total} trials (C3D: markers, true angles, events) to {out}"))
         return
     with console.status(f"rendering the {scene} scene…"):
-        result, files = render(scene, out, seed=seed, pattern=pattern)
+        result, files = render(scene, out, seed=seed, pattern=pattern,
+                               **({"activity": activity} if activity != "walk" else {}))
     console.print(Text(f"{result.name} scene: {result.trial}"))
     for f in files:
         console.print(Text(f"  {f}"))

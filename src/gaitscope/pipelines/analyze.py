@@ -391,12 +391,22 @@ def analysis_summary(result: Analysis, title: str) -> Summary:
                 + " (the others incomplete or implausible: see parameters.json)")
     ec = result.event_check
     if ec:
-        lines.append(f"events vs the file's: heel strike median "
-                     f"{ec['heel_strike_median_abs_ms']:.1f} ms, toe off "
-                     f"{ec['toe_off_median_abs_ms']:.1f} ms")
+        lines.append("events vs the file's: " + ", ".join(
+            _event_agreement(ec, k) for k in ("heel_strike", "toe_off")))
     shown = [k for k in withheld if not k.endswith("_sd")]
     return Summary([table], lines, notes,
                    withheld=[f"{parameter_label(k)}: {withheld[k]}" for k in shown])
+
+
+def _event_agreement(check: Mapping[str, float], kind: str) -> str:
+    """``"heel strike median 4.0 ms (1 missed)"``, or why there is no median."""
+    words = kind.replace("_", " ")
+    median = check[f"{kind}_median_abs_ms"]
+    text = (f"{words} median {median:.1f} ms" if np.isfinite(median)
+            else f"{words}: none of the file's matched")
+    extra = [f"{int(check[f'{kind}_{k}'])} {k}" for k in ("missed", "false")
+             if check.get(f"{kind}_{k}", 0) > 0]
+    return text + (f" ({', '.join(extra)})" if extra else "")
 
 
 # -- the set-up ----------------------------------------------------------------------------
@@ -446,7 +456,15 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> Analysis:
                          cutoff_hz=options["cutoff_hz"],
                          detect_events=options["detect_events"],
                          measurements=measurements_from(options["measure"]) or None,
-                         fill_gaps_s=options["fill_gaps_s"])
+                         fill_gaps_s=options["fill_gaps_s"],
+                         treadmill_speed_m_s=_belt_speed(options["treadmill_speed_m_s"]))
+
+
+def _belt_speed(value: float | None) -> float | None:
+    if value is not None and not 0 < value <= 5:
+        raise InvalidInput(f"expected the treadmill's belt speed in m/s (0–5), got {value:g}",
+                           source=_SOURCE, field="treadmill_speed_m_s")
+    return value
 
 
 def _write(result: Analysis, folder: ResultFolder, options: Mapping[str, Any]) -> None:
@@ -502,6 +520,9 @@ SETUP = Setup(
         Option("fill_gaps_s", "Fill trajectory gaps up to this long (s, cubic spline) "
                "first; the frames filled per point go into parameters.json and the report.",
                default_of(analyze_trial, "fill_gaps_s")),
+        Option("treadmill_speed_m_s", "On a treadmill, the belt's speed (m/s); default: "
+               "measured from the standing foot.",
+               default_of(analyze_trial, "treadmill_speed_m_s")),
         Option("detect_events", "Detect heel strikes and toe offs (compared with the "
                "file's own when it has them), or use the file's events.",
                default_of(analyze_trial, "detect_events"), bool,

@@ -16,6 +16,7 @@ The stages never import :mod:`gaitscope.sim`; what builds data from the twin liv
 
 from __future__ import annotations
 
+import inspect
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -66,6 +67,10 @@ def simulate(scene: str, out: str | os.PathLike[str], *, seed: int = 0,
     if scene not in SCENES:
         raise InvalidInput(f"unknown scene {scene!r}; known: {', '.join(SCENES)}, cohort",
                            source="simulate", field="scene")
+    if "activity" in options and "activity" not in inspect.signature(SCENES[scene]).parameters:
+        others = [n for n, f in SCENES.items() if "activity" in inspect.signature(f).parameters]
+        raise InvalidInput(f"the {scene} scene shows a walk only; other activities in: "
+                           f"{', '.join(others)}", source="simulate", field="activity")
     rendered = make_scene(scene, seed=seed, pattern=pattern,
                           **{**SCENE_OPTIONS.get(scene, {}), **options})
     return rendered, write_scene(rendered, out, dense_truth=dense_truth)

@@ -56,7 +56,10 @@ def _npz(path: Path, **arrays: np.ndarray) -> None:
 
 
 def _put(path: Path, obj: Any) -> list[Path]:
-    """Write ``obj`` in the format its file name says (:func:`gaitscope.io.write`)."""
+    """Write ``obj`` in the format its file name says (:func:`gaitscope.io.write`);
+    nothing for ``None`` (a balance trial has no joint angles)."""
+    if obj is None:
+        return []
     io.write(path, obj)
     return [path]
 

@@ -28,6 +28,7 @@ from gaitscope.errors import InvalidInput
 from gaitscope.sim import cameras, rgbd
 from gaitscope.sim import walkway as ww
 from gaitscope.sim._scene_files import Scene, write_scene
+from gaitscope.sim.activities import ACTIVITIES, balance_trial, on_treadmill
 from gaitscope.sim.anthropometry import Body, make_body, random_body
 from gaitscope.sim.cameras import smooth_at
 from gaitscope.sim.cohort import AREA_M
@@ -42,17 +43,46 @@ __all__ = ["Scene", "SCENES", "marker_lab", "stereo_lab", "markerless_lab", "rgb
 
 def _subject_walk(rng: np.random.Generator, pattern: str, *, duration_s: float,
                   rate_hz: float, heading_rad: float = 0.0,
-                  start_xy: tuple[float, float] = (0.0, 0.0)) -> tuple[Trial, Body]:
-    """A random subject walking ``pattern`` in its own style, and the subject's body."""
+                  start_xy: tuple[float, float] = (0.0, 0.0), activity: str = "walk"
+                  ) -> tuple[Trial, Body]:
+    """A random subject walking ``pattern`` in its own style (or doing ``activity``,
+    :data:`~gaitscope.sim.activities.ACTIVITIES`), and the subject's body."""
     if pattern not in PATTERNS:
         raise InvalidInput(f"unknown gait pattern {pattern!r}; known: {', '.join(PATTERNS)}",
                            source="sim.scenes", field="pattern")
+    _check_activity(activity)
     body = random_body(rng, subject_id="S01")
     style = random_style(rng, pattern)
     trial = simulate_walk(body, pattern, style, duration_s=duration_s, rate_hz=rate_hz,
                           heading_rad=heading_rad, start_xy=start_xy,
                           start_phase=float(rng.uniform()), rng=rng)
-    return trial, body
+    return _do(activity, trial, body, rng), body
+
+
+def _check_activity(activity: str) -> None:
+    if activity not in ACTIVITIES:
+        raise InvalidInput(f"unknown activity {activity!r}; known: {', '.join(ACTIVITIES)}",
+                           source="sim.scenes", field="activity")
+
+
+def _do(activity: str, walk: Trial, body: Body, rng: np.random.Generator) -> Trial:
+    """``walk`` as ``activity``: itself, on a treadmill, or the subject balancing on the
+    spot where the walk starts for as long."""
+    if activity == "treadmill":
+        return on_treadmill(walk)
+    if activity == "balance":
+        m = walk.motion
+        trial = balance_trial(body, duration_s=m.n_frames / m.rate_hz, rate_hz=m.rate_hz,
+                              rng=rng)
+        pelvis = [trial.motion.index(f"hip_{s}") for s in "lr"]
+        start = [walk.motion.index(f"hip_{s}") for s in "lr"]
+        shift = np.asarray(walk.motion.positions)[0, start, :2].mean(axis=0) - \
+            np.asarray(trial.motion.positions)[0, pelvis, :2].mean(axis=0)
+        pos = np.array(trial.motion.positions)
+        pos[..., :2] += shift
+        return trial.replace(motion=Motion(pos, trial.motion.names, m.rate_hz,
+                                           t0_s=m.t0_s, frame=m.frame))
+    return walk
 
 
 def _subject_trial(rng: np.random.Generator, pattern: str, **options: Any) -> Trial:
@@ -61,7 +91,7 @@ def _subject_trial(rng: np.random.Generator, pattern: str, **options: Any) -> Tr
 
 def marker_lab(*, seed: int = 0, pattern: str = "normal", mean_subject: bool = True,
                height_m: float = 1.75, mass_kg: float = 70.0, duration_s: float = 4.0,
-               rate_hz: float = 100.0) -> Scene:
+               rate_hz: float = 100.0, activity: str = "walk") -> Scene:
     """A marker-based motion-capture lab's session: a walk along +x with the
     Plug-in-Gait markers (and the true joint centres and angles), and the subject's
     static trial.
@@ -78,6 +108,9 @@ def marker_lab(*, seed: int = 0, pattern: str = "normal", mean_subject: bool = T
         random subject.
     duration_s, rate_hz
         The recording.
+    activity
+        What the subject does (:data:`~gaitscope.sim.activities.ACTIVITIES`): walk,
+        balance on the spot, walk on a treadmill.
 
     Returns
     -------
@@ -87,17 +120,21 @@ def marker_lab(*, seed: int = 0, pattern: str = "normal", mean_subject: bool = T
     """
     if mean_subject:
         body = make_body(height_m, mass_kg, subject_id="demo01")
-        trial = simulate_walk(body, pattern, duration_s=duration_s, rate_hz=rate_hz)
+        _check_activity(activity)
+        trial = _do(activity, simulate_walk(body, pattern, duration_s=duration_s,
+                                            rate_hz=rate_hz), body,
+                    np.random.default_rng(seed))
     else:
         trial, body = _subject_walk(np.random.default_rng(seed), pattern,
-                                    duration_s=duration_s, rate_hz=rate_hz)
+                                    duration_s=duration_s, rate_hz=rate_hz,
+                                    activity=activity)
     return Scene("analysis", trial, {"recording": trial,
                                      "static": static_trial(body, rate_hz=rate_hz)})
 
 
 def markerless_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 4,
                    duration_s: float = 4.0, rate_hz: float = 50.0, distance_m: float = 5.0,
-                   noise_frac: float = 0.015) -> Scene:
+                   noise_frac: float = 0.015, activity: str = "walk") -> Scene:
     """A markerless lab: ``n_cameras`` synchronised video cameras on a 90° arc
     ``distance_m`` beside the walk (:func:`~gaitscope.sim.cameras.stereo_rig`), and a
     simulated 2D pose detector (OpenPose BODY_25: noise, dropouts, left/right swaps,
@@ -113,6 +150,8 @@ def markerless_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 4
         The recording (every camera at ``rate_hz``).
     noise_frac
         The detector's noise as a fraction of the person's image height.
+    activity
+        What the subject does (:data:`~gaitscope.sim.activities.ACTIVITIES`).
 
     Returns
     -------
@@ -122,7 +161,7 @@ def markerless_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 4
     """
     rng = np.random.default_rng(seed)
     trial = _subject_trial(rng, pattern, duration_s=duration_s, rate_hz=rate_hz,
-                           start_xy=(0.3, 0.0))
+                           start_xy=(0.3, 0.0), activity=activity)
     rig = cameras.stereo_rig(n_cameras=n_cameras, distance_m=distance_m, arc_deg=90.0, rng=rng)
     kp, _ = detect_keypoints(trial.motion, rig, model="body25", rng=rng,
                              noise_frac=noise_frac, height_m=trial.subject.height_m)
@@ -133,8 +172,8 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
                duration_s: float = 4.0, rate_hz: float = 50.0, noise_px: float = 0.3,
                drop_rate: float = 0.01, images: bool = False,
                calibration_views: int = 0, extrinsic_views: int = 0,
-               board_square_m: float = 0.06, rig_options: dict[str, Any] | None = None
-               ) -> Scene:
+               board_square_m: float = 0.06, rig_options: dict[str, Any] | None = None,
+               activity: str = "walk") -> Scene:
     """Seed 002's two-webcam marker lab (§4.1, §5.1).
 
     The subject walks along +x past the cameras (x from 0 to about 5 m); the cameras
@@ -153,11 +192,13 @@ def stereo_lab(*, seed: int = 0, pattern: str = "normal", n_cameras: int = 2,
         at once).  With ``extrinsic_views`` the rod view also holds one image per camera.
         Both boards are 9 × 6 inner corners of ``board_square_m``.  ``rig_options`` go
         to :func:`gaitscope.sim.cameras.stereo_rig` (``distance_m``, ``baseline_m``,
-        ``image_size``, ``focal_px`` …).
+        ``image_size``, ``focal_px`` …).  ``activity``: what the subject does
+        (:data:`~gaitscope.sim.activities.ACTIVITIES`; a treadmill stands where the walk
+        starts).
     """
     rng = np.random.default_rng(seed)
     trial = _subject_trial(rng, pattern, duration_s=duration_s, rate_hz=100.0,
-                           start_xy=(0.3, 0.0))
+                           start_xy=(0.3, 0.0), activity=activity)
     rig = cameras.stereo_rig(n_cameras=n_cameras, rng=rng, **(rig_options or {}))
     offsets = cameras.camera_offsets(n_cameras, rng=rng)
     markers = cameras.render_trial(trial, rig, rate_hz=rate_hz, start_offsets_s=offsets,
