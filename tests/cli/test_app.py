@@ -216,7 +216,7 @@ def test_a_subject_balancing_is_no_gait_and_a_belt_speed_is_checked(tmp_path, ca
     code, out, err = run(["analyze", str(tmp_path / "walk.c3d"), "--static",
                           str(tmp_path / "static.c3d"), "--out", str(tmp_path / "a")], capsys)
     assert code in (0, None), err
-    assert "no gait found" in " ".join(out.split())
+    assert "no gait measured" in " ".join(out.split())
     doc = json.loads((tmp_path / "a" / "parameters.json").read_text())
     assert doc["gait_check"]["mode"] == "none" and doc["parameters"]["speed_m_s"] is None
     code, _, err = run(["analyze", str(tmp_path / "walk.c3d"), "--treadmill-speed-m-s", "40",

@@ -403,4 +403,8 @@ def _no_gait_reason(events: Events, steps: list[Step]) -> str:
         walking = re.findall(r"outside (.*) s", reasons[kinds.index(common)])[0]
         return (f"{n} heel strikes, but no step of walking: steps of {min(d):.2f}–"
                 f"{max(d):.2f} s (walking: {walking} s)")
-    return f"{n} heel strikes, but no step of walking ({reasons[kinds.index(common)]})"
+    reason = reasons[kinds.index(common)]
+    if "not seen" in reason:                 # walking, but never a whole step in view
+        return (f"{n} heel strikes, but no whole step in view ({reason}): record a longer "
+                "pass in the cameras' view")
+    return f"{n} heel strikes, but no step of walking ({reason})"

@@ -342,11 +342,12 @@ def analysis_row(result: Analysis) -> tuple[dict[str, Any], list[str]]:
 
 def gait_line(result: Analysis) -> str:
     """One sentence on the trial's gait: speed, cadence and events (withheld ones
-    said so), or why no gait was found."""
+    said so), or why no gait was measured."""
     p, gait = result.parameters, result.gait
     n = len(result.trial.events)
     if gait is not None and not gait.walking:
-        return f"no gait found: {gait.reason}; no spatiotemporal parameter is given ({n} events)"
+        return (f"no gait measured: {gait.reason}; no spatiotemporal parameter is given "
+                f"({n} events)")
     withheld = result.withheld
 
     def said(key: str, fmt: str, unit: str) -> str:

@@ -39,7 +39,7 @@ __all__ = ["DemoResult", "run_demo", "DEMO_SCENES"]
 
 DEMO_SCENES: dict[str, dict[str, Any]] = {
     "analysis": {},
-    "stereo": {"duration_s": 3.0, "calibration_views": 8, "extrinsic_views": 8},
+    "stereo": {"duration_s": 4.0, "calibration_views": 8, "extrinsic_views": 8},
     "markerless": {"duration_s": 3.0},
     "rgbd": {"survey_frames": 40},
     "walkway": {},
