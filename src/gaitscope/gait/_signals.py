@@ -86,13 +86,16 @@ def foot_points(data: Trial | Motion) -> dict[str, np.ndarray]:
     return out
 
 
-def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.0
-                   ) -> np.ndarray:
+def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.0,
+                   feet_m: tuple[tuple[np.ndarray, np.ndarray], ...] = ()) -> np.ndarray:
     """Walking direction in the floor plane, frame by frame.
 
     The pelvis' horizontal velocity averaged over a centred ``window_s`` (about one
-    stride, so the pelvis' side-to-side sway cancels); frames where the pelvis barely
-    moves take the whole trial's mean direction.
+    stride, so the pelvis' side-to-side sway cancels).  Frames where the pelvis barely
+    moves (below 0.1 m/s: standing, or a treadmill) take the feet's direction when
+    ``feet_m`` are given — the mean horizontal heel-to-toe vector of both feet, which
+    points the way the walker faces (within the foot progression angle, 5–15° in
+    adults) — else the trial's net displacement.
 
     Parameters
     ----------
@@ -102,6 +105,8 @@ def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.
         Sampling rate.
     window_s
         Averaging window, seconds.
+    feet_m
+        ``((heel, toe), ...)``: each ``(frames, 3)`` metres, NaN where unseen.
 
     Returns
     -------
@@ -117,12 +122,85 @@ def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.
     kernel = np.ones(w) / w
     vs = np.column_stack([np.convolve(np.pad(v[:, k], (w // 2, w - 1 - w // 2), mode="edge"),
                                       kernel, mode="valid") for k in range(2)])
-    total = p[-1] - p[0]
-    norm_total = np.linalg.norm(total)
-    mean_dir = total / norm_total if norm_total > 1e-9 else np.array([1.0, 0.0])
+    fallback = p[-1] - p[0]
+    if feet_m:
+        foot = np.nanmean([np.asarray(t, float)[:, :2] - np.asarray(h, float)[:, :2]
+                           for h, t in feet_m], axis=(0, 1))
+        if np.all(np.isfinite(foot)) and np.linalg.norm(foot) > 1e-9:
+            fallback = foot
+    norm = np.linalg.norm(fallback)
+    mean_dir = fallback / norm if norm > 1e-9 else np.array([1.0, 0.0])
     speed = np.linalg.norm(vs, axis=1)
     u = np.where(speed[:, None] > 0.1, vs / np.maximum(speed, 1e-12)[:, None], mean_dir)
     return u
+
+
+def walking_speed(rel_forward_m_s: np.ndarray, rate_hz: float, *, window_s: float = 1.0
+                  ) -> np.ndarray:
+    """Walking speed frame by frame from how fast the supporting foot moves backwards.
+
+    Relative to the pelvis, the foot on the floor moves backwards at the walking speed
+    — overground and on a treadmill alike — while the other swings forwards, so the
+    slower of the two feet's forward velocities relative to the pelvis is minus the
+    walking speed.  Its running median over ``window_s`` (about a stride) rides over
+    the moments when the supporting foot rolls off its toes.
+
+    Parameters
+    ----------
+    rel_forward_m_s
+        Shape ``(frames, feet)``: each foot's forward velocity relative to the pelvis,
+        m/s (NaN where unseen).
+    rate_hz
+        Sampling rate.
+    window_s
+        Running-median window, seconds.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(frames,)``, m/s, at least 0.
+    """
+    from scipy.ndimage import median_filter  # slow to import: on use
+
+    back = np.clip(-np.fmin.reduce(np.asarray(rel_forward_m_s, float), axis=1), 0.0, None)
+    back = _fill(back)
+    if not np.isfinite(back).all():          # seen in fewer than two frames
+        back = np.zeros_like(back)
+    w = max(1, int(round(window_s * rate_hz)))
+    return median_filter(back, size=w, mode="nearest")
+
+
+def belt_speed(walking_m_s: np.ndarray, pelvis_forward_m_s: np.ndarray, rate_hz: float, *,
+               window_s: float = 1.0) -> np.ndarray:
+    """Speed of a treadmill's belt: how much of the walking speed the pelvis does not make.
+
+    Overground the pelvis advances at the walking speed on average (over a stride), on
+    a treadmill it stays in place and the belt carries the feet backwards; the belt
+    speed is the walking speed less the pelvis' forward speed averaged over
+    ``window_s``, and 0 overground (clipped there, where the two estimates differ by a
+    few cm/s).  A point's velocity over the floor (the belt) is its velocity in the
+    lab plus this, forwards.
+
+    Parameters
+    ----------
+    walking_m_s, pelvis_forward_m_s
+        Shape ``(frames,)``: :func:`walking_speed` and the pelvis' forward velocity in
+        the lab, m/s.
+    rate_hz
+        Sampling rate.
+    window_s
+        Averaging window of the pelvis speed, seconds.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(frames,)``, m/s, at least 0.
+    """
+    w = max(1, int(round(window_s * rate_hz)))
+    v = _fill(np.asarray(pelvis_forward_m_s, float))
+    v = np.convolve(np.pad(v, (w // 2, w - 1 - w // 2), mode="edge"), np.ones(w) / w,
+                    mode="valid")
+    return np.clip(np.asarray(walking_m_s, float) - v, 0.0, None)
 
 
 def _peaks(x: np.ndarray, *, distance: int, prominence: float) -> np.ndarray:

@@ -7,10 +7,13 @@ returns ``self``, the result in ``events_``):
   *Gait Posture* 27:710–714: heel and toe positions relative to the pelvis along the
   walking direction; heel strike at the heel's most anterior point, toe off at the
   toe's most posterior point.  The walking direction is estimated frame by frame from
-  the pelvis' smoothed horizontal velocity, so diagonal and gently turning walks work.
-  By default both events are refined by the foot's own motion (heel strike: the
-  foot centre's landing trough of vertical velocity, O'Connor et al. 2007; toe off:
-  the toe's forward speed rising through half the pelvis'), see :class:`ZeniEvents`.
+  the pelvis' smoothed horizontal velocity (on a treadmill, from the feet), so
+  diagonal, gently turning and treadmill walks work.  By default both events are
+  refined by the foot's own motion (heel strike: the median of three contact cues —
+  the foot centre's landing trough of vertical velocity, O'Connor et al. 2007, the
+  heel's lowest point and the heel's forward speed falling; toe off: the toe's forward
+  speed rising), and candidates that do not behave like steps are dropped; see
+  :class:`ZeniEvents`.
 - :class:`OConnorEvents` — the foot-velocity algorithm of O'Connor, Thorpe, O'Malley &
   Vaughan (2007), *Gait Posture* 25:469–474: foot centre = mean(heel, toe); heel
   strike at a trough of its vertical velocity, toe off at a peak, with the paper's
@@ -33,36 +36,61 @@ from gaitscope.data.trial import Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.gait._contact import ContactEvents
 from gaitscope.gait._match import EventMatch, match_events
+from gaitscope.gait._refine import (
+    HEEL_STRIKE_CUES,
+    TOE_OFF_CUES,
+    combine,
+    heel_strike_cues,
+    toe_off_cues,
+)
+from gaitscope.gait._sequence import clean, extrema
 from gaitscope.gait._signals import (
     SIDES_LR,
     _events,
     _lowpass,
     _motion_of,
     _peaks,
+    belt_speed,
     foot_points,
     progression_xy,
+    walking_speed,
 )
 
-__all__ = ["ZeniEvents", "OConnorEvents", "ContactEvents", "EventMatch", "foot_points",
-           "match_events", "progression_xy", "with_foot_stand_ins"]
+__all__ = ["ZeniEvents", "OConnorEvents", "ContactEvents", "EventMatch", "HEEL_STRIKE_CUES",
+           "belt_speed", "foot_points", "match_events", "progression_xy", "walking_speed",
+           "with_foot_stand_ins"]
 
 
 class ZeniEvents:
-    """Coordinate-based events of Zeni et al. (2008), optionally refined.
+    """Coordinate-based events of Zeni et al. (2008), refined by the foot's own motion.
 
     Heel strike at each maximum of the heel's position relative to the pelvis along
     the walking direction, toe off at each minimum of the toe's (Zeni 2008, eqs. 1–2).
     Both extrema come late or early for a reason: the heel is most anterior while the
     leg still swings forward (before contact), and the toe is most posterior when it
-    already moves forward as fast as the pelvis (after it lifts).  Two refinements,
-    on by default, move each event to the nearby instant the foot's own motion marks:
+    already moves forward as fast as the pelvis (after it lifts).  The refinements, on
+    by default, move each event to the nearby instant the foot's own motion marks
+    (:mod:`gaitscope.gait._refine`):
 
-    - heel strike → the first trough of the foot centre's vertical velocity after the
-      Zeni heel strike, within ``refine_window_s`` (the landing trough of O'Connor et
-      al. 2007; the foot's descent is arrested at contact);
-    - toe off → the last instant within ``refine_window_s`` × 2 before the Zeni toe
-      off at which the toe's forward speed rises through ``toe_speed_fraction`` × the
-      pelvis' forward speed (the toe leaving the floor accelerates from rest).
+    - heel strike → the median of three contact cues after Zeni's heel strike: the
+      foot centre's landing trough of vertical velocity (O'Connor et al. 2007), the
+      heel's lowest point, and the heel's forward speed falling through
+      ``heel_speed_fraction`` × the walking speed;
+    - toe off → the last instant within ``refine_window_s`` × 2 before Zeni's toe off
+      at which the toe's forward speed rises through ``toe_speed_fraction`` × the
+      walking speed (the toe leaving the floor accelerates from rest).
+
+    The walking speed is how fast the supporting foot moves backwards relative to the
+    pelvis (:func:`walking_speed`), and speeds "over the floor" add a treadmill's belt
+    speed to the lab's (:func:`belt_speed`; 0 overground), so a treadmill walk, whose
+    pelvis stays in place, is timed like an overground one; its walking direction comes
+    from the feet (:func:`progression_xy`).
+
+    Candidates are then checked against the order of gait (``check_steps``;
+    :mod:`gaitscope.gait._sequence`): an extremum much less prominent than the foot's
+    others, a stride far shorter than the foot's median, a step far shorter than half
+    a stride, or a second toe off within one stride is a wobble, not a step, and is
+    dropped.
 
     Parameters
     ----------
@@ -73,14 +101,35 @@ class ZeniEvents:
     min_prominence_m
         Least prominence of an extremum, metres (rejects wobbles while standing).
     heading_window_s
-        Window of the walking-direction estimate (:func:`progression_xy`).
+        Window of the walking-direction and walking-speed estimates.
     refine_heel_strike, refine_toe_off
         Apply the refinements above (both ``False``: the paper's method unchanged).
+    heel_strike_cues
+        The heel-strike cues whose median is taken (``("landing",)``: the foot
+        centre's trough alone, as before the heel cues were added).
     refine_window_s
-        Heel-strike search window after the Zeni heel strike, seconds (twice this
-        before the Zeni toe off).
-    toe_speed_fraction
-        Toe-off threshold on the toe's forward speed, fraction of the pelvis'.
+        Search window of the cues, seconds (twice this for the heel cues and before
+        Zeni's toe off).
+    heel_speed_fraction, toe_speed_fraction
+        Levels of the heel's and the toe's forward speed, fractions of the walking
+        speed.  Assumed values, with their reasons: 0.3 for the heel was chosen on the
+        Vicon walks of ``bench/events_vs_vicon.py`` and kept by leave-one-walk-out (the
+        other walks pick 0.3 for four of the five); 0.6 for the toe carries over the
+        earlier level of half the pelvis' speed, as the pelvis moves about 20 % faster
+        than on average in double support, when the toe leaves.  Foot off relative to
+        the toe marker depends on the walker (a shoe's toe rolls on after a marker over
+        the metatarsal heads has lifted): no one level times every walk to 10 ms
+        (``bench/events_vs_vicon.py`` shows the spread).
+    heel_cues_min_rate_hz
+        Below this sampling rate only the ``landing`` cue is used: at 30 Hz the heel's
+        arrest falls between two frames, and a velocity by central differences spreads
+        it over both, so the heel cues lag by up to half a frame (measured on the twin:
+        +15 ms at 30 Hz, +6 ms at 100 Hz).
+    check_steps
+        Drop candidates that do not behave like steps (above).
+    relative_prominence, min_stride_fraction, min_step_fraction
+        Thresholds of those checks: fraction of the median prominence, of the median
+        stride (same foot), of the median stride (a step between feet).
     hs_offset_s, to_offset_s
         Constant corrections added to the heel-strike and toe-off times (0: none).
 
@@ -91,12 +140,19 @@ class ZeniEvents:
     signals_ : dict
         ``heel_L, toe_L, heel_R, toe_R`` → ``(frames,)`` metres along the walking
         direction, relative to the pelvis.
+    cues_ : dict
+        ``(side, kind)`` → ``{cue: (events,) seconds}``: each cue's time for the
+        events kept (NaN: not found), the times before taking the median.
     """
 
     def __init__(self, *, cutoff_hz: float | None = 12.0, min_interval_s: float = 0.5,
                  min_prominence_m: float = 0.05, heading_window_s: float = 1.0,
                  refine_heel_strike: bool = True, refine_toe_off: bool = True,
-                 refine_window_s: float = 0.12, toe_speed_fraction: float = 0.5,
+                 heel_strike_cues: tuple[str, ...] = HEEL_STRIKE_CUES,
+                 refine_window_s: float = 0.12, heel_speed_fraction: float = 0.3,
+                 toe_speed_fraction: float = 0.6, check_steps: bool = True,
+                 relative_prominence: float = 0.3, min_stride_fraction: float = 0.6,
+                 min_step_fraction: float = 0.2, heel_cues_min_rate_hz: float = 50.0,
                  hs_offset_s: float = 0.0, to_offset_s: float = 0.0) -> None:
         self.cutoff_hz = cutoff_hz
         self.min_interval_s = min_interval_s
@@ -104,81 +160,90 @@ class ZeniEvents:
         self.heading_window_s = heading_window_s
         self.refine_heel_strike = refine_heel_strike
         self.refine_toe_off = refine_toe_off
+        self.heel_strike_cues = heel_strike_cues
         self.refine_window_s = refine_window_s
+        self.heel_speed_fraction = heel_speed_fraction
         self.toe_speed_fraction = toe_speed_fraction
+        self.check_steps = check_steps
+        self.relative_prominence = relative_prominence
+        self.min_stride_fraction = min_stride_fraction
+        self.min_step_fraction = min_step_fraction
+        self.heel_cues_min_rate_hz = heel_cues_min_rate_hz
         self.hs_offset_s = hs_offset_s
         self.to_offset_s = to_offset_s
 
+    def _validate(self) -> None:
+        for name in ("heel_speed_fraction", "toe_speed_fraction"):
+            value = getattr(self, name)
+            if not 0.0 < value <= 1.0:
+                raise InvalidInput(f"expected a fraction in (0, 1], got {value!r}",
+                                   source="ZeniEvents", field=name)
+        unknown = [c for c in self.heel_strike_cues if c not in HEEL_STRIKE_CUES]
+        if unknown:
+            raise InvalidInput(f"unknown heel-strike cue {unknown[0]!r}; known: "
+                               f"{', '.join(HEEL_STRIKE_CUES)}", source="ZeniEvents",
+                               field="heel_strike_cues")
+
     def detect(self, data: Trial | Motion) -> ZeniEvents:
         """Detect the events of ``data`` (a Trial or Motion); returns ``self``."""
-        if not 0.0 < self.toe_speed_fraction <= 1.0:
-            raise InvalidInput(f"expected a fraction in (0, 1], got {self.toe_speed_fraction!r}",
-                               source="ZeniEvents", field="toe_speed_fraction")
+        self._validate()
         motion = _motion_of(data, "ZeniEvents")
         rate, t0 = motion.rate_hz, motion.t0_s
         pts = {k: _lowpass(v, rate, self.cutoff_hz) for k, v in foot_points(motion).items()}
-        u = progression_xy(pts["pelvis"], rate, window_s=self.heading_window_s)
+        feet = tuple((pts[f"heel_{s}"], pts[f"toe_{s}"]) for s in SIDES_LR)
+        u = progression_xy(pts["pelvis"], rate, window_s=self.heading_window_s, feet_m=feet)
         dist = int(round(self.min_interval_s * rate))
         window = max(1, int(round(self.refine_window_s * rate)))
 
-        def forward_speed(p: np.ndarray) -> np.ndarray:
+        def along(p: np.ndarray) -> np.ndarray:     # forward of the pelvis, metres
+            return np.einsum("fk,fk->f", p[:, :2] - pts["pelvis"][:, :2], u)
+
+        def forward_velocity(p: np.ndarray) -> np.ndarray:   # in the lab, m/s
             return np.einsum("fk,fk->f", np.gradient(p[:, :2], axis=0) * rate, u)
 
-        v_pelvis = forward_speed(pts["pelvis"])
-        times, sig = {}, {}
+        sig = {f"{part}_{s}": along(pts[f"{part}_{s}"]) for s in SIDES_LR
+               for part in ("heel", "toe")}
+        rel_v = {k: np.gradient(v) * rate for k, v in sig.items()}
+        v_walk = walking_speed(np.column_stack([0.5 * (rel_v[f"heel_{s}"] + rel_v[f"toe_{s}"])
+                                                for s in SIDES_LR]), rate,
+                               window_s=self.heading_window_s)
+        belt = belt_speed(v_walk, forward_velocity(pts["pelvis"]), rate,
+                          window_s=self.heading_window_s)
+        ground = {k: forward_velocity(pts[k]) + belt for k in sig}   # over the floor
+        hs_c = {s: extrema(sig[f"heel_{s}"], distance=dist, prominence=self.min_prominence_m)
+                for s in SIDES_LR}
+        to_c = {s: extrema(-sig[f"toe_{s}"], distance=dist, prominence=self.min_prominence_m)
+                for s in SIDES_LR}
+        if self.check_steps:
+            hs_c, to_c = clean(hs_c, to_c, relative_prominence=self.relative_prominence,
+                               min_stride_fraction=self.min_stride_fraction,
+                               min_step_fraction=self.min_step_fraction)
+        times, cues = {}, {}
         for s in SIDES_LR:
-            heel = np.einsum("fk,fk->f", pts[f"heel_{s}"][:, :2] - pts["pelvis"][:, :2], u)
-            toe = np.einsum("fk,fk->f", pts[f"toe_{s}"][:, :2] - pts["pelvis"][:, :2], u)
-            sig[f"heel_{s}"], sig[f"toe_{s}"] = heel, toe
-            hs = _peaks(heel, distance=dist, prominence=self.min_prominence_m)
-            to = _peaks(-toe, distance=dist, prominence=self.min_prominence_m)
+            hs, to = hs_c[s][0], to_c[s][0]
             if self.refine_heel_strike:
-                vz = np.gradient(0.5 * (pts[f"heel_{s}"][:, 2] + pts[f"toe_{s}"][:, 2])) * rate
-                hs = _velocity_refine(hs, vz, window)
+                vz = {p: np.gradient(pts[f"{p}_{s}"][:, 2]) * rate for p in ("heel", "toe")}
+                c = heel_strike_cues(hs, heel_z_m_s=vz["heel"],
+                                     centre_z_m_s=0.5 * (vz["heel"] + vz["toe"]),
+                                     heel_ground_m_s=ground[f"heel_{s}"],
+                                     walking_m_s=v_walk, window=window,
+                                     heel_speed_fraction=self.heel_speed_fraction)
+                cues[(s, "heel_strike")] = {k: t0 + v / rate for k, v in c.items()}
+                use = self.heel_strike_cues if rate >= self.heel_cues_min_rate_hz else \
+                    tuple(k for k in self.heel_strike_cues if k == "landing")
+                hs = combine(hs, c, use)
             if self.refine_toe_off:
-                g = forward_speed(pts[f"toe_{s}"]) - self.toe_speed_fraction * v_pelvis
-                to = _rise_refine(to, g, 2 * window)
+                c = toe_off_cues(to, toe_ground_m_s=ground[f"toe_{s}"],
+                                 walking_m_s=v_walk, window=window,
+                                 toe_speed_fraction=self.toe_speed_fraction)
+                cues[(s, "toe_off")] = {k: t0 + v / rate for k, v in c.items()}
+                to = combine(to, c, TOE_OFF_CUES)
             times[(s, "heel_strike")] = t0 + hs / rate + self.hs_offset_s
             times[(s, "toe_off")] = t0 + to / rate + self.to_offset_s
         self.signals_ = sig
+        self.cues_ = cues
         self.events_ = _events(times)
         return self
-
-
-def _velocity_refine(hs_frames: np.ndarray, vz: np.ndarray, window: int) -> np.ndarray:
-    """Each heel strike moved to the first vertical-velocity trough after it.
-
-    ``vz (frames,)`` m/s; the trough marks the landing; if none lies within
-    ``window`` frames the event is kept where it was.  Returns fractional frames.
-    """
-    out = []
-    for f in hs_frames:
-        i0 = int(np.floor(f))
-        i1 = min(len(vz) - 1, i0 + window)
-        loc = _peaks(-vz[i0:i1 + 1], distance=1, prominence=0.0)
-        out.append(i0 + loc[0] if len(loc) else f)
-    return np.asarray(out, float)
-
-
-def _rise_refine(to_frames: np.ndarray, g: np.ndarray, window: int) -> np.ndarray:
-    """Each toe off moved to the last upward zero crossing of ``g`` before it.
-
-    ``g (frames,)``: toe forward speed minus the threshold; searched over ``window``
-    frames before (and one after) the Zeni toe off; kept where it was if there is
-    none.  Returns fractional frames (linear interpolation of the crossing).
-    """
-    out = []
-    for f in to_frames:
-        i = int(np.ceil(f))
-        j0 = max(0, i - window)
-        seg = g[j0:min(len(g), i + 2)]
-        k = np.flatnonzero((seg[:-1] <= 0) & (seg[1:] > 0))
-        if len(k):
-            a, b = seg[k[-1]], seg[k[-1] + 1]
-            out.append(j0 + k[-1] + (-a) / (b - a))
-        else:
-            out.append(f)
-    return np.asarray(out, float)
 
 
 # --- O'Connor 2007 --------------------------------------------------------------------
