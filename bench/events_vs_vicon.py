@@ -25,6 +25,8 @@ STRAIGHT = ("btk/PiG_Motion-FlatFoot-Hole.c3d", "btk/PiG_Motion-FlatFoot-One.c3d
 TURNING = ("biomechzoo/HC002D25.c3d",)
 DETECTORS = {
     "zeni (paper)": lambda: ZeniEvents(refine_heel_strike=False, refine_toe_off=False),
+    # the refinement before the heel cues and step checks (foot-centre landing only)
+    "zeni landing": lambda: ZeniEvents(heel_strike_cues=("landing",), check_steps=False),
     "zeni refined": lambda: ZeniEvents(),
     "oconnor": lambda: OConnorEvents(),
 }

@@ -17,6 +17,7 @@ from gaitscope.gait.events import (
 )
 from gaitscope.io.c3d import read_c3d
 from gaitscope.sim import cohort, simulate_walk, walk
+from gaitscope.sim.patterns import PATTERNS
 from gaitscope.sim.walkway import Walkway, render_pressure
 from gaitscope.skeleton import pig_label
 from tests.conftest import shared_file
@@ -40,10 +41,10 @@ def _match(trial, events, **kw):
     return match_events(events, trial.events, start_s=m.t0_s, end_s=m.t0_s + m.duration_s, **kw)
 
 
-# Largest |error| on the twin (ms), measured: refined Zeni HS ≤ 11.4, TO ≤ 6.4;
+# Largest |error| on the twin (ms), measured: refined Zeni HS ≤ 11.0, TO ≤ 8.6;
 # O'Connor HS ≤ 6.3, TO ≤ 37.9; the paper's Zeni HS 30 ms early, TO 31 ms late.
 TWIN_MAX_MS = {
-    "zeni": (ZeniEvents, {"heel_strike": 13.0, "toe_off": 8.0}),
+    "zeni": (ZeniEvents, {"heel_strike": 13.0, "toe_off": 10.0}),
     "zeni_paper": (paper_zeni, {"heel_strike": 33.0, "toe_off": 34.0}),
     "oconnor": (OConnorEvents, {"heel_strike": 8.0, "toe_off": 40.0}),
 }
@@ -160,13 +161,13 @@ def _pooled(make, files):
 
 
 # Pooled median |error| (ms) over the 4 straight walks, events ≥ 200 ms from the
-# ends (34 events), measured: paper Zeni HS 40.8 / TO 17.0; refined Zeni 9.6 / 14.8;
+# ends (34 events), measured: paper Zeni HS 40.8 / TO 17.0; refined Zeni 8.0 / 19.9;
 # O'Connor 13.3 / 12.0 (one HS missed).  Bounds sit slightly above.
 @pytest.mark.parametrize(("make", "hs_ms", "to_ms", "max_missed", "max_false"), [
     # the one "false" event is a real left toe off at 1.63 s in PiG_Motion-FlatFoot-Hole
     # that Vicon left unlabelled (its swing to the 2.14 s strike is 0.51 s).
     (paper_zeni, 43.0, 19.0, 0, 1),
-    (ZeniEvents, 11.0, 16.5, 0, 0),
+    (ZeniEvents, 9.0, 21.0, 0, 0),
     (OConnorEvents, 15.0, 14.0, 1, 1),
 ])
 def test_vicon_straight_walks(make, hs_ms, to_ms, max_missed, max_false):
@@ -176,8 +177,86 @@ def test_vicon_straight_walks(make, hs_ms, to_ms, max_missed, max_false):
     assert missed <= max_missed and false <= max_false
 
 
-def test_vicon_turning_walk():
-    # HC002D25 turns; measured refined Zeni HS 8.2 ms, TO 4.9 ms, none missed/false.
-    med, missed, false = _pooled(ZeniEvents, ("biomechzoo/HC002D25.c3d",))
-    assert med["heel_strike"] <= 10.0 and med["toe_off"] <= 6.5
+# Refined Zeni per walk, median |error| (ms) against Vicon's events, measured
+# (heel strike, toe off): Vicon's foot off on FlatFoot-One and test_small comes when
+# the toe marker is already 15–40 mm up (see ZeniEvents, toe_speed_fraction), so the
+# toe-off bounds there record today's figure, not the goal.
+PER_WALK_MS = {
+    "btk/PiG_Motion-FlatFoot-Hole.c3d": (7.4, 6.6),
+    "btk/PiG_Motion-FlatFoot-One.c3d": (5.5, 37.4),
+    "biomechzoo/HC002D06.c3d": (4.6, 2.4),
+    "gaitalytics/test_small.c3d": (11.6, 45.6),
+    "biomechzoo/HC002D25.c3d": (10.6, 5.1),     # the turning walk
+}
+
+
+@pytest.mark.parametrize("rel", sorted(PER_WALK_MS))
+def test_vicon_each_walk_none_missed_or_false(rel):
+    med, missed, false = _pooled(ZeniEvents, (rel,))
+    hs_ms, to_ms = PER_WALK_MS[rel]
+    assert med["heel_strike"] <= hs_ms + 1.0 and med["toe_off"] <= to_ms + 1.0
     assert missed == 0 and false == 0
+
+
+# --- the six gait patterns, 100 and 60 Hz ---------------------------------------------
+@pytest.mark.parametrize("rate_hz", [100.0, 60.0])
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_twin_patterns_and_rates(pattern, rate_hz):
+    # measured: HS 6–12 ms late (max 11.0 at 100 Hz, 15.1 at 60 Hz: the twin's heel
+    # point lies on the sole, so its lowest point comes late), TO max 8.6 ms.
+    trial = walk(duration_s=6.0, pattern=pattern, rate_hz=rate_hz)
+    r = _match(trial, ZeniEvents().detect(trial).events_, tolerance_s=0.1)
+    assert r.missed == {"heel_strike": 0, "toe_off": 0} and sum(r.false.values()) == 0
+    assert len(r.errors_s["heel_strike"]) == len(r.errors_s["toe_off"]) == 10
+    assert np.abs(r.errors_s["heel_strike"]).max() * 1e3 <= (12.5 if rate_hz == 100 else 16.5)
+    assert np.abs(r.errors_s["toe_off"]).max() * 1e3 <= 10.0
+
+
+# --- video markers and a treadmill ----------------------------------------------------
+def _alternating_strikes(ev):
+    t = np.concatenate([ev.times(side=s, kind="heel_strike") for s in "LR"])
+    side = np.concatenate([[s] * len(ev.times(side=s, kind="heel_strike")) for s in "LR"])
+    order = np.argsort(t)
+    return t[order], side[order]
+
+
+def test_opencap_walk_has_no_false_heel_strike():
+    from gaitscope import io
+    from gaitscope.data import Trial
+    from gaitscope.kinematics.frames import z_up
+    from gaitscope.skeleton import pose_model_labels_to_canonical
+
+    raw = Trial(io.read(shared_file("opencap", "walk.trc"))).motion
+    m = z_up(raw.rename(dict(zip(raw.names, pose_model_labels_to_canonical(raw.names),
+                                 strict=True))))
+    t, side = _alternating_strikes(ZeniEvents().detect(m).events_)
+    # measured: R 0.69, L 1.19, R 1.75, L 2.30, R 2.83, L 3.39 s (the paper's method
+    # and the earlier refinement added strikes at 0.54, 0.69 and 1.14 s)
+    assert len(t) == 6 and all(a != b for a, b in zip(side[:-1], side[1:], strict=True))
+    cadence = 60.0 / np.diff(t)
+    assert np.all((cadence > 100.0) & (cadence < 125.0))       # measured 107–120
+
+
+def test_treadmill_walk_events_at_the_heels_lowest():
+    from gaitscope import io
+    from gaitscope.data import Trial
+
+    raw = Trial(io.read(shared_file("opensim", "subject01_walk1.trc"))).motion
+    names = {"R.Heel": "heel_r", "L.Heel": "heel_l", "R.Toe.Tip": "toe_r",
+             "L.Toe.Tip": "toe_l", "V.Sacral": "sacrum"}
+    p = np.asarray(raw.positions)                               # OpenSim: y up
+    m = replace(raw.rename({n: names.get(n, n) for n in raw.names}),
+                positions=np.stack([p[..., 0], -p[..., 2], p[..., 1]], axis=-1))
+    assert np.ptp(m["sacrum"][:, 0]) < 0.1                      # the pelvis stays put
+    ev = ZeniEvents().detect(m).events_
+    t, side = _alternating_strikes(ev)
+    # measured: L 0.16, R 0.65, L 1.27, R 1.88, L 2.45 s; heel at 0–6 % of its
+    # height range at each strike and 66–72 % at each toe off
+    assert len(t) == 5 and all(a != b for a, b in zip(side[:-1], side[1:], strict=True))
+    assert np.all((np.diff(t) > 0.45) & (np.diff(t) < 0.7))
+    frames = m.t0_s + np.arange(len(p)) / m.rate_hz
+    for s in "LR":
+        z = m[f"heel_{s.lower()}"][:, 2]
+        z = (z - np.nanmin(z)) / np.ptp(z)
+        assert np.all(np.interp(ev.times(side=s, kind="heel_strike"), frames, z) < 0.1)
+        assert np.all(np.interp(ev.times(side=s, kind="toe_off"), frames, z) > 0.5)

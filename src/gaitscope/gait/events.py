@@ -114,12 +114,14 @@ class ZeniEvents:
         Levels of the heel's and the toe's forward speed, fractions of the walking
         speed.  Assumed values, with their reasons: 0.3 for the heel was chosen on the
         Vicon walks of ``bench/events_vs_vicon.py`` and kept by leave-one-walk-out (the
-        other walks pick 0.3 for four of the five); 0.6 for the toe carries over the
-        earlier level of half the pelvis' speed, as the pelvis moves about 20 % faster
-        than on average in double support, when the toe leaves.  Foot off relative to
-        the toe marker depends on the walker (a shoe's toe rolls on after a marker over
-        the metatarsal heads has lifted): no one level times every walk to 10 ms
-        (``bench/events_vs_vicon.py`` shows the spread).
+        other walks pick 0.3 for four of the five); 0.5 for the toe is the earlier level
+        of half the pelvis' speed, and the level that the twin and the three Vicon walks
+        whose foot off comes as the toe leaves the floor each pick when left out (median
+        2–7 ms).  Foot off relative to the toe marker depends on the walker and the
+        lab: on two of the Vicon walks the toe marker is already 15–40 mm up and moving
+        at 1.3 m/s at Vicon's foot off (the shoe rolls on its tip after the marker over
+        the metatarsal heads lifts, or foot off was placed by hand), and no one level
+        times every walk to 10 ms (``bench/events_vs_vicon.py`` shows the spread).
     heel_cues_min_rate_hz
         Below this sampling rate only the ``landing`` cue is used: at 30 Hz the heel's
         arrest falls between two frames, and a velocity by central differences spreads
@@ -150,7 +152,7 @@ class ZeniEvents:
                  refine_heel_strike: bool = True, refine_toe_off: bool = True,
                  heel_strike_cues: tuple[str, ...] = HEEL_STRIKE_CUES,
                  refine_window_s: float = 0.12, heel_speed_fraction: float = 0.3,
-                 toe_speed_fraction: float = 0.6, check_steps: bool = True,
+                 toe_speed_fraction: float = 0.5, check_steps: bool = True,
                  relative_prominence: float = 0.3, min_stride_fraction: float = 0.6,
                  min_step_fraction: float = 0.2, heel_cues_min_rate_hz: float = 50.0,
                  hs_offset_s: float = 0.0, to_offset_s: float = 0.0) -> None:
