@@ -42,13 +42,15 @@ def test_openpose_folder_replays_and_the_best_person_is_kept(tmp_path):
     b[:, :2] += 50
     b[:, 2] = 0.4
     _write(tmp_path / "cam", [[b, a], [], [b]])
-    kp = detect_frames(OpenPoseFolder(tmp_path / "cam"), [None] * 3, rate_hz=30.0)
+    kp = detect_frames(OpenPoseFolder(tmp_path / "cam", model="body25"), [None] * 3,
+                       rate_hz=30.0)
     assert kp.names == keypoint_names("body25")
     np.testing.assert_allclose(kp.xy[0, 0], a[:, :2])          # the more confident one
     assert np.isnan(kp.xy[0, 1]).all()
     np.testing.assert_allclose(kp.xy[0, 2], b[:, :2])
     with pytest.raises(InvalidInput, match="holds 3 frames"):
-        detect_frames(OpenPoseFolder(tmp_path / "cam"), [None] * 4, rate_hz=30.0)
+        detect_frames(OpenPoseFolder(tmp_path / "cam", model="body25"), [None] * 4,
+                      rate_hz=30.0)
 
 
 def test_a_bad_backend_is_refused():

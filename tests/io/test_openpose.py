@@ -48,7 +48,7 @@ def test_reads_one_camera(tmp_path):
     kps = [_kp(i) for i in range(3)]
     kps[1][4] = 0.0  # wrist_r not detected
     folder = _frames(tmp_path / "cam_left", [[_person(k)] for k in kps])
-    out = read_openpose(folder, rate_hz=30.0)
+    out = read_openpose(folder, rate_hz=30.0, model="body25")
     assert isinstance(out, Keypoints2D)
     assert out.xy.shape == (1, 3, N, 2) and out.confidence.shape == (1, 3, N)
     assert out.names == keypoint_names("body25") and out.camera_names == ("cam_left",)
@@ -65,7 +65,7 @@ def test_frames_sorted_by_number(tmp_path):
     for n in (10, 2, 0, 1):  # names sort as text 0, 1, 10, 2
         doc = {"version": 1.3, "people": [_person(_kp(0, conf=0.5) + [n, 0, 0])]}
         (folder / f"v_{n}_keypoints.json").write_text(json.dumps(doc))
-    x0 = read_openpose(folder, rate_hz=25).xy[0, :, 0, 0] - _kp(0)[0, 0]
+    x0 = read_openpose(folder, rate_hz=25, model="body25").xy[0, :, 0, 0] - _kp(0)[0, 0]
     np.testing.assert_allclose(x0, [0, 1, 2, 10], atol=1e-9)
 
 
@@ -75,7 +75,7 @@ def test_best_person_is_highest_mean_confidence_of_detected(tmp_path):
     few[:5, 2] = 0.9  # 5 keypoints at 0.9, the rest undetected: mean 0.9
     folder = _frames(tmp_path / "c", [[_person(crowd), _person(few)],
                                       [_person(few), _person(crowd)]])
-    out = read_openpose(folder, rate_hz=30)
+    out = read_openpose(folder, rate_hz=30, model="BODY_25")
     for f in range(2):
         np.testing.assert_array_equal(out.xy[0, f, :5], few[:5, :2])
         assert np.isnan(out.xy[0, f, 5:]).all()
@@ -84,23 +84,23 @@ def test_best_person_is_highest_mean_confidence_of_detected(tmp_path):
 def test_person_by_index_and_by_id(tmp_path):
     a, b = _kp(3), _kp(4)
     untracked = _frames(tmp_path / "u", [[_person(a), _person(b)], [_person(b)]])
-    out = read_openpose(untracked, rate_hz=30, person=1)
+    out = read_openpose(untracked, rate_hz=30, person=1, model="body25")
     np.testing.assert_array_equal(out.xy[0, 0], b[:, :2])
     assert np.isnan(out.xy[0, 1]).all()  # only one person in frame 1
     tracked = _frames(tmp_path / "t", [[_person(a, 3), _person(b, 7)],
                                        [_person(b, 7), _person(a, 3)], [_person(a, 3)]])
-    out = read_openpose(tracked, rate_hz=30, person=7)
+    out = read_openpose(tracked, rate_hz=30, person=7, model="body25")
     np.testing.assert_array_equal(out.xy[0, :2], [b[:, :2], b[:, :2]])
     assert np.isnan(out.xy[0, 2]).all()
     for bad in (-1, True, "first", 1.0):
         with pytest.raises(InvalidInput, match="person"):
-            read_openpose(tracked, rate_hz=30, person=bad)
+            read_openpose(tracked, rate_hz=30, person=bad, model="body25")
 
 
 def test_empty_frames_and_padding_of_shorter_camera(tmp_path):
     left = _frames(tmp_path / "left", [[_person(_kp(i))] for i in range(4)])
     right = _frames(tmp_path / "right", [[_person(_kp(9))], [], [_person(_kp(8))]])
-    out = read_openpose([left, right], rate_hz=50)
+    out = read_openpose([left, right], rate_hz=50, model="body25")
     assert out.camera_names == ("left", "right") and out.xy.shape == (2, 4, N, 2)
     assert np.isnan(out.xy[1, 1]).all() and np.isnan(out.confidence[1, 1]).all()
     assert np.isnan(out.xy[1, 3]).all()  # padded
@@ -108,8 +108,8 @@ def test_empty_frames_and_padding_of_shorter_camera(tmp_path):
     np.testing.assert_array_equal(out.xy[0, 3], _kp(3)[:, :2])
 
 
-@pytest.mark.parametrize(("n", "model"), [(25, "body25"), (18, "coco18"), (17, "coco17"),
-                                          (33, "mediapipe33")])
+@pytest.mark.parametrize(("n", "model"), [(18, "coco18"), (17, "coco17"), (33, "mediapipe33"),
+                                          (26, "halpe26"), (133, "coco133")])
 def test_model_from_keypoint_count(tmp_path, n, model):
     folder = _frames(tmp_path / "c", [[], [_person(_kp(0, n))]])
     out = read_openpose(folder, rate_hz=30)
@@ -124,7 +124,7 @@ def test_model_mismatch_and_unknown_count(tmp_path):
     assert "walk_000000000000_keypoints.json" in str(info.value)
     with pytest.raises(InvalidInput, match="model"):
         read_openpose(folder, rate_hz=30, model="body99")
-    odd = _frames(tmp_path / "odd", [[_person(_kp(0, 26))]])
+    odd = _frames(tmp_path / "odd", [[_person(_kp(0, 27))]])
     with pytest.raises(InvalidInput, match="model=") as info:
         read_openpose(odd, rate_hz=30)
     assert "odd/walk_000000000000_keypoints.json" in str(info.value)
@@ -185,7 +185,7 @@ def test_inconsistent_count_between_files_and_garbage(tmp_path):
 def test_confidence_above_one_is_clipped(tmp_path):
     kp = _kp(0)
     kp[3, 2] = 1.40701  # seen in OpenPose output (its issue #615)
-    out = read_openpose(_frames(tmp_path / "c", [[_person(kp)]]), rate_hz=30)
+    out = read_openpose(_frames(tmp_path / "c", [[_person(kp)]]), rate_hz=30, model="body25")
     assert out.confidence[0, 0, 3] == 1.0
 
 
@@ -206,12 +206,13 @@ def test_round_trip(tmp_path):
     assert len(list((tmp_path / "left").glob("left_*_keypoints.json"))) == kp.n_frames
     doc = json.loads((tmp_path / "left" / "left_000000000002_keypoints.json").read_text())
     assert doc == {"version": 1.3, "people": []}
-    back = read_openpose([tmp_path / "left", tmp_path / "right"], rate_hz=60.0)
+    back = read_openpose([tmp_path / "left", tmp_path / "right"], rate_hz=60.0, model="body25")
     assert back.names == kp.names and back.camera_names == kp.camera_names
     np.testing.assert_allclose(back.xy, kp.xy, atol=1e-6, equal_nan=True)
     np.testing.assert_allclose(back.confidence, kp.confidence, atol=1e-6, equal_nan=True)
     write_openpose(tmp_path / "left", kp.camera("right"))  # replaces the folder
-    np.testing.assert_allclose(read_openpose(tmp_path / "left", rate_hz=60).xy[0], kp.xy[1],
+    np.testing.assert_allclose(read_openpose(tmp_path / "left", rate_hz=60, model="body25").xy[0],
+                               kp.xy[1],
                                atol=1e-6, equal_nan=True)
 
 
@@ -268,7 +269,7 @@ def test_read_all_people_of_every_camera(tmp_path):
     b[3] = 0.0                                      # an undetected keypoint: 0, 0, 0
     cam0 = _frames(tmp_path / "cam0", [[_person(a), _person(b)], [], [_person(b)]])
     cam1 = _frames(tmp_path / "cam1", [[_person(b)], [_person(a)]])
-    detections, names = read_openpose_people([cam0, cam1])
+    detections, names = read_openpose_people([cam0, cam1], model="body25")
     assert names == keypoint_names("body25")
     assert [len(f) for f in detections] == [3, 3]        # the shorter camera is padded
     assert [f.shape[0] for f in detections[0]] == [2, 0, 1]

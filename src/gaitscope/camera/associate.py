@@ -305,9 +305,9 @@ class PersonAssociator:
         if names is None:
             try:
                 return keypoint_names(keypoint_model_for_count(n_points))
-            except InvalidInput:
-                raise InvalidInput(f"no known pose model has {n_points} keypoints; pass names=",
-                                   source=_SOURCE, field="names") from None
+            except InvalidInput as exc:
+                raise InvalidInput(f"{exc.message}; pass names=", source=_SOURCE,
+                                   field="names") from None
         names = tuple(names)
         if len(names) != n_points:
             raise InvalidInput(f"expected {n_points} names (the detections' points), got "

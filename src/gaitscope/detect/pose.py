@@ -30,8 +30,8 @@ import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput, MissingDependency
-from gaitscope.io.openpose import read_openpose_people
-from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
+from gaitscope.io.openpose import load_openpose, openpose_pose_model, read_openpose_people
+from gaitscope.skeleton import keypoint_names
 
 __all__ = ["PoseBackend", "OpenPoseFolder", "MediaPipePose", "detect_frames",
            "landmarks_to_pixels"]
@@ -138,7 +138,7 @@ class OpenPoseFolder:
     folder
         One camera's ``*_keypoints.json`` files.
     model
-        Pose model (default: from the keypoint count).
+        Pose model (default: :func:`gaitscope.io.openpose.openpose_pose_model` decides).
     """
 
     def __init__(self, folder: str | os.PathLike[str], *, model: str | None = None) -> None:
@@ -147,9 +147,10 @@ class OpenPoseFolder:
 
     def _load(self) -> None:
         if not hasattr(self, "_frames"):
-            frames, names = read_openpose_people(Path(self.folder), model=self.model_name)
+            rec = load_openpose(Path(self.folder), model=self.model_name)
+            self.model = openpose_pose_model(rec, model=self.model_name).model
+            frames, _ = read_openpose_people(rec, model=self.model)
             self._frames, self._next = frames[0], 0
-            self.model = self.model_name or keypoint_model_for_count(len(names))
 
     def detect(self, image: np.ndarray | None = None) -> np.ndarray:
         """The next frame's people ``(people, points, 3)`` (the image is not used)."""

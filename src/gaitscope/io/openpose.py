@@ -12,6 +12,12 @@ step, AlphaPose, MMPose exports), write one file per video frame,
 Pixels have the origin at the centre of the top-left pixel, x right, y down (as
 OpenCV).  A keypoint that was not detected is written as ``0, 0, 0``: confidence 0
 means missing.
+
+The files do not say which pose model wrote them.  :func:`openpose_pose_model` decides
+(:mod:`gaitscope.io.pose_model`): the model the user names, or the one with the files'
+keypoint count, or — where models share it (BODY_25 and BODY_25B) — the one whose
+keypoint order fits the anatomy of the people in the files, never a guess.
+:func:`load_openpose` parses the folders once for all the readers.
 """
 
 from __future__ import annotations
@@ -20,121 +26,144 @@ import json
 import os
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
-from gaitscope.io.files import atomic_dir, reading
-from gaitscope.skeleton import keypoint_model_for_count, keypoint_names
+from gaitscope.io._openpose_files import Frame, read_folders
+from gaitscope.io.files import atomic_dir
+from gaitscope.io.pose_model import PoseModelChoice, choose_pose_model
+from gaitscope.skeleton import KEYPOINT_MODELS, keypoint_names, pose_model_key
 
-__all__ = ["read_openpose", "read_openpose_people", "write_openpose"]
+__all__ = ["OpenPoseRecording", "load_openpose", "openpose_pose_model", "read_openpose",
+           "read_openpose_people", "write_openpose", "as_pose_model"]
 
-_FMT = "OpenPose JSON"
-_FRAME = re.compile(r"(\d+)(?:_keypoints)?\.json$", re.IGNORECASE)
 _EMPTY_PARTS = ("face_keypoints_2d", "hand_left_keypoints_2d", "hand_right_keypoints_2d",
                 "pose_keypoints_3d", "face_keypoints_3d", "hand_left_keypoints_3d",
                 "hand_right_keypoints_3d")
 
-# One frame of one camera: keypoints (people, points, 3) as x, y, c, and person ids.
-_Frame = tuple[np.ndarray, list[int]]
+Folders = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 
-def _names(model: str | None, n: int | None, where: str | os.PathLike[str] | None
-           ) -> tuple[str, ...]:
-    """Canonical point names of ``model``, or of the model with ``n`` keypoints."""
-    try:
-        names = keypoint_names(model if model is not None else keypoint_model_for_count(n))
-    except InvalidInput as exc:
-        hint = "" if model is not None else "; pass model="
-        raise InvalidInput(exc.message + hint, source=where, field="model") from None
-    if n is not None and len(names) != n:
-        raise InvalidInput(f"model {model!r} has {len(names)} keypoints but the files have {n}",
-                           source=where, field="model")
-    return names
+@dataclass(frozen=True, eq=False)
+class OpenPoseRecording:
+    """Every person of every frame of OpenPose JSON folders (one per camera), as read.
+
+    Built by :func:`load_openpose`; the readers take it in place of the folders, so the
+    files are parsed once however they are then read.
+
+    Attributes
+    ----------
+    folders
+        The camera folders, in the order given.
+    camera_names
+        One per folder: the folder's name.
+    frames
+        ``frames[camera][frame]``: ``(people (people, points, 3) of x, y, confidence as
+        written, person ids)``.
+    n_points
+        Keypoints per person (None when no file holds anyone).
+    first
+        The file that set ``n_points`` (named in errors).
+    model
+        The pose model named when loading (None: to be chosen).
+    """
+
+    folders: tuple[Path, ...]
+    camera_names: tuple[str, ...]
+    frames: tuple[tuple[Frame, ...], ...]
+    n_points: int | None
+    first: Path | None
+    model: str | None = None
+
+    def pooled(self) -> np.ndarray:
+        """Every person of every camera frame, ``(detections, points, 3)``; missing
+        points (confidence 0) NaN."""
+        rows = [p for cam in self.frames for p, _ in cam if len(p)]
+        if not rows:
+            return np.zeros((0, self.n_points or 0, 3))
+        out = np.concatenate(rows)
+        out[~(out[..., 2] > 0)] = np.nan
+        return out
+
+    @property
+    def most_people(self) -> int:
+        """The most people any camera frame holds."""
+        return max((len(p) for cam in self.frames for p, _ in cam), default=0)
 
 
-def _frame_files(folder: Path) -> list[Path]:
-    """The folder's JSON files in frame-number order."""
-    if not folder.is_dir():
-        raise InvalidInput("not a folder" if folder.exists() else "folder does not exist",
-                           source=folder)
-    numbered: dict[int, Path] = {}
-    files = sorted(folder.glob("*_keypoints.json")) or sorted(folder.glob("*.json"))
-    for path in files:
-        m = _FRAME.search(path.name)
-        if m is None:
-            raise InvalidInput("no frame number in the file name (expected "
-                               "*_000000000000_keypoints.json)", source=path)
-        n = int(m.group(1))
-        if n in numbered:
-            raise InvalidInput(f"two files for frame {n}: {numbered[n].name}, {path.name}",
-                               source=folder)
-        numbered[n] = path
-    if not numbered:
-        raise InvalidInput("no OpenPose JSON files (*_keypoints.json) in the folder",
-                           source=folder)
-    return [numbered[n] for n in sorted(numbered)]
+def _paths(folders: Folders) -> list[Path]:
+    if isinstance(folders, str | os.PathLike):
+        folders = [folders]
+    paths = [Path(f) for f in folders]
+    if not paths:
+        raise InvalidInput("no folder given", field="folders")
+    return paths
 
 
-def _person_id(person: dict[str, Any], i: int) -> int:
-    pid = person.get("person_id", -1)
-    if isinstance(pid, list) and len(pid) == 1:
-        pid = pid[0]
-    if isinstance(pid, bool) or not isinstance(pid, int):
-        raise InvalidInput(f"expected an integer or [integer], got {pid!r}",
-                           field=f"people[{i}].person_id")
-    return pid
+def load_openpose(folders: Folders, *, model: str | None = None) -> OpenPoseRecording:
+    """Parse OpenPose JSON folders, one per camera (see :func:`read_openpose`).
+
+    Parameters
+    ----------
+    folders
+        One folder, or one per camera.
+    model
+        The pose model, if known (every file is then checked against its count).
+
+    Raises
+    ------
+    InvalidInput
+        A missing or empty folder, two folders of the same name, a malformed file or a
+        keypoint count that differs between files or from ``model`` (naming the file and
+        field).
+    """
+    if isinstance(folders, OpenPoseRecording):
+        return folders
+    paths = _paths(folders)
+    cams = tuple(p.resolve().name for p in paths)
+    if len(set(cams)) != len(cams):
+        raise InvalidInput(f"camera folders must have different names, got {list(cams)}",
+                           field="folders")
+    key = None
+    if model is not None:
+        try:
+            key = pose_model_key(model)
+        except InvalidInput as exc:
+            raise InvalidInput(exc.message, source=paths[0], field="model") from None
+    n = None if key is None else len(keypoint_names(key))
+    per_camera, n, first = read_folders(paths, n)
+    return OpenPoseRecording(tuple(paths), cams, tuple(tuple(c) for c in per_camera), n,
+                             first, key)
 
 
-def _keypoints(value: Any, field: str, n: int | None) -> np.ndarray:
-    """A flat ``[x, y, c, …]`` list → array ``(points, 3)``, confidence clipped to ≤ 1."""
-    if not isinstance(value, list) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in value):
-        raise InvalidInput("expected a flat list of numbers [x, y, confidence, …]", field=field)
-    if len(value) % 3:
-        raise InvalidInput(f"length {len(value)} is not a multiple of 3 (x, y, confidence "
-                           "per keypoint)", field=field)
-    if n is not None and len(value) != 3 * n:
-        raise InvalidInput(f"{len(value) // 3} keypoints, expected {n} (as in the other files "
-                           "or the model)", field=field)
-    kp = np.array(value, dtype=float).reshape(-1, 3)
-    if not np.isfinite(kp).all():
-        raise InvalidInput("numbers must be finite", field=field)
-    if (kp[:, 2] < 0).any():
-        raise InvalidInput(f"negative confidence {kp[:, 2].min()}", field=field)
-    # OpenPose (issue #615) and RTMPose-based writers give scores slightly above 1.
-    kp[:, 2] = np.minimum(kp[:, 2], 1.0)
-    return kp
+def openpose_pose_model(folders: Folders | OpenPoseRecording, *, model: str | None = None
+                        ) -> PoseModelChoice:
+    """The pose model OpenPose JSON folders are read with, and why
+    (:func:`gaitscope.io.pose_model.choose_pose_model` on every person in them).
 
+    ``model``: the one the user named (checked against the files' count); by default
+    the one model with the files' count, or, where several share it (BODY_25 and
+    BODY_25B), the one whose keypoint order fits the people's anatomy clearly.
 
-def _read_frame(path: Path, n: int | None) -> _Frame:
-    """The people of one file: keypoints ``(people, points, 3)`` and their ids."""
-    with reading(path, _FMT):
-        doc = json.loads(path.read_bytes())
-        if not isinstance(doc, dict):
-            raise InvalidInput(f"expected a JSON object, got {type(doc).__name__}",
-                               field="(top level)")
-        people = doc.get("people")
-        if not isinstance(people, list):
-            raise InvalidInput("missing" if people is None else "expected a list",
-                               field="people")
-        arrays, ids = [], []
-        for i, person in enumerate(people):
-            if not isinstance(person, dict):
-                raise InvalidInput("expected an object", field=f"people[{i}]")
-            field = f"people[{i}].pose_keypoints_2d"
-            if "pose_keypoints_2d" not in person:
-                raise InvalidInput("missing", field=field)
-            if person["pose_keypoints_2d"] == []:  # written for a person with no body part
-                continue
-            kp = _keypoints(person["pose_keypoints_2d"], field, n)
-            n = kp.shape[0]
-            arrays.append(kp)
-            ids.append(_person_id(person, i))
-        return (np.stack(arrays) if arrays else np.zeros((0, n or 0, 3))), ids
+    Raises
+    ------
+    InvalidInput
+        No person in any file and no ``model``; a model that does not fit the count; a
+        count shared by models that the anatomy does not tell apart.
+    """
+    rec = load_openpose(folders, model=model)
+    model = model if model is not None else rec.model
+    where = rec.first if rec.first is not None else rec.folders[0]
+    if rec.n_points is None:
+        if model is None:
+            raise InvalidInput("no person in any frame, so the pose model is unknown; pass "
+                               "model= (--pose-model)", source=rec.folders[0], field="model")
+        return PoseModelChoice(pose_model_key(model), "given")
+    return choose_pose_model(rec.pooled(), model=model, source=where)
 
 
 def _choose(people: np.ndarray, ids: list[int], person: str | int) -> np.ndarray | None:
@@ -151,48 +180,17 @@ def _choose(people: np.ndarray, ids: list[int], person: str | int) -> np.ndarray
     return people[ids.index(person)] if person in ids else None
 
 
-def _paths(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> list[Path]:
-    if isinstance(folders, str | os.PathLike):
-        folders = [folders]
-    paths = [Path(f) for f in folders]
-    if not paths:
-        raise InvalidInput("no folder given", field="folders")
-    return paths
-
-
-def _read_folders(paths: list[Path], model: str | None
-                  ) -> tuple[list[list[_Frame]], tuple[str, ...]]:
-    """Every frame of every folder, ``[camera][frame] -> (people, ids)``, and the names
-    (of ``model``, or of the model with as many keypoints as the files)."""
-    names = None if model is None else _names(model, None, paths[0])
-    n = None if names is None else len(names)
-    per_camera: list[list[_Frame]] = []
-    first = None  # the file that fixed the keypoint count
-    for folder in paths:
-        frames = []
-        for path in _frame_files(folder):
-            people, ids = _read_frame(path, n)
-            if n is None and people.shape[1]:
-                n, first = people.shape[1], path
-            frames.append((people, ids))
-        per_camera.append(frames)
-    if n is None:
-        raise InvalidInput("no person in any frame, so the pose model is unknown; pass "
-                           "model=", source=paths[0])
-    return per_camera, (names if names is not None else _names(None, n, first))
-
-
-def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[str]], *,
-                  rate_hz: float, person: str | int = "best",
-                  model: str | None = None) -> Keypoints2D:
+def read_openpose(folders: Folders | OpenPoseRecording, *, rate_hz: float,
+                  person: str | int = "best", model: str | None = None) -> Keypoints2D:
     """Read OpenPose JSON folders, one per camera, as 2D keypoints.
 
     Parameters
     ----------
     folders
-        One folder, or one per camera; the camera is named after its folder.  Each
-        holds one ``*_<frame number>_keypoints.json`` per frame, taken in the order of
-        the frame number (a missing file is not a gap: frames are counted, not numbered).
+        One folder, or one per camera (or their :func:`load_openpose`); the camera is
+        named after its folder.  Each holds one ``*_<frame number>_keypoints.json`` per
+        frame, taken in the order of the frame number (a missing file is not a gap:
+        frames are counted, not numbered).
     rate_hz
         The video frame rate (the files do not hold it).
     person
@@ -201,8 +199,10 @@ def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[s
         number, or, when the ids are all -1 (OpenPose without tracking), the person at
         that index in ``people``.  A frame without that person is missing (NaN).
     model
-        ``"body25"``, ``"coco18"``, ``"coco17"`` or ``"mediapipe33"``; by default
-        the one with as many keypoints as the files (25, 18, 17, 33).
+        The pose model (``"body25"``, ``"body25b"``, ``"coco18"``, ``"coco17"``,
+        ``"mediapipe33"``, ``"halpe26"``, ``"coco133"``, or another spelling); by
+        default :func:`openpose_pose_model` decides (never by the count alone where
+        models share it).
 
     Returns
     -------
@@ -218,42 +218,39 @@ def read_openpose(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[s
     InvalidInput
         A folder with no JSON file; a file that is not JSON or whose ``people`` or
         ``pose_keypoints_2d`` is malformed (named); keypoint counts that differ between
-        files or from ``model``; no person in any file and no ``model``.
+        files or from ``model``; no person in any file and no ``model``; a count that
+        models share and the anatomy does not settle.
     """
-    paths = _paths(folders)
     if not (person == "best" or (isinstance(person, int) and not isinstance(person, bool)
                                  and person >= 0)):
         raise InvalidInput(f"expected 'best' or a person number ≥ 0, got {person!r}",
                            field="person")
-    cams = [p.resolve().name for p in paths]
-    if len(set(cams)) != len(cams):
-        raise InvalidInput(f"camera folders must have different names, got {cams}",
-                           field="folders")
-    per_camera, names = _read_folders(paths, model)
+    rec = load_openpose(folders, model=model)
+    names = keypoint_names(openpose_pose_model(rec, model=model).model)
     n = len(names)
-    frames = [[_choose(people, ids, person) for people, ids in cam] for cam in per_camera]
+    frames = [[_choose(people, ids, person) for people, ids in cam] for cam in rec.frames]
     n_frames = max(len(f) for f in frames)
-    data = np.full((len(paths), n_frames, n, 3), np.nan)
+    data = np.full((len(frames), n_frames, n, 3), np.nan)
     for c, chosen in enumerate(frames):
         for f, kp in enumerate(chosen):
             if kp is not None:
                 data[c, f] = kp
     missing = ~(data[..., 2] > 0)
     data[missing] = np.nan
-    return Keypoints2D(data[..., :2], data[..., 2], names, rate_hz, tuple(cams))
+    return Keypoints2D(data[..., :2], data[..., 2], names, rate_hz, rec.camera_names)
 
 
-def read_openpose_people(folders: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
-                         *, model: str | None = None
+def read_openpose_people(folders: Folders | OpenPoseRecording, *, model: str | None = None
                          ) -> tuple[list[list[np.ndarray]], tuple[str, ...]]:
     """Every person of OpenPose JSON folders (one per camera), for multi-person capture.
 
     Parameters
     ----------
     folders
-        One folder per camera (see :func:`read_openpose`).
+        One folder per camera (see :func:`read_openpose`), or their
+        :func:`load_openpose`.
     model
-        Pose model; by default the one with as many keypoints as the files.
+        Pose model; by default :func:`openpose_pose_model` decides.
 
     Returns
     -------
@@ -263,17 +260,51 @@ def read_openpose_people(folders: str | os.PathLike[str] | Sequence[str | os.Pat
         :class:`gaitscope.camera.associate.PersonAssociator`; cameras with fewer files
         get empty frames at the end.  ``names``: canonical keypoint names.
     """
-    per_camera, names = _read_folders(_paths(folders), model)
+    rec = load_openpose(folders, model=model)
+    names = keypoint_names(openpose_pose_model(rec, model=model).model)
     n = len(names)
-    n_frames = max(len(f) for f in per_camera)
+    n_frames = max(len(f) for f in rec.frames)
     out = []
-    for cam in per_camera:
-        frames = [f if f.shape[1] == n else np.zeros((0, n, 3)) for f, _ in cam]
+    for cam in rec.frames:
+        frames = [f.copy() if f.shape[1] == n else np.zeros((0, n, 3)) for f, _ in cam]
         frames += [np.zeros((0, n, 3))] * (n_frames - len(frames))
         for f in frames:
             f[~(f[..., 2] > 0)] = np.nan
         out.append(frames)
     return out, names
+
+
+def as_pose_model(keypoints: Keypoints2D, model: str) -> Keypoints2D:
+    """``keypoints`` in the points and order of ``model``, to write for another tool.
+
+    Points ``model`` has and ``keypoints`` lacks are NaN (written as not detected);
+    points it does not have are left out.  Nothing is made up: a BODY_25 ``mid_hip``
+    is not the mean of the hips unless the detector gave it.
+    """
+    names = keypoint_names(model)
+    xy = np.full(keypoints.xy.shape[:2] + (len(names), 2), np.nan)
+    conf = np.full(keypoints.xy.shape[:2] + (len(names),), np.nan)
+    for i, name in enumerate(names):
+        if name in keypoints.names:
+            j = keypoints.index(name)
+            xy[:, :, i], conf[:, :, i] = keypoints.xy[:, :, j], keypoints.confidence[:, :, j]
+    return Keypoints2D(xy, conf, names, keypoints.rate_hz, keypoints.camera_names,
+                       keypoints.t0_s)
+
+
+def _writer_names(model: str | None, one: Keypoints2D, folder: str | os.PathLike[str]
+                  ) -> tuple[str, ...]:
+    """The names ``one`` must have to be written as ``model`` (by default the model its
+    names are: any model with that many points whose names they are)."""
+    try:
+        if model is not None:
+            return keypoint_names(model)
+    except InvalidInput as exc:
+        raise InvalidInput(exc.message, source=folder, field="model") from None
+    if any(tuple(table.values()) == one.names for table in KEYPOINT_MODELS.values()):
+        return one.names
+    raise InvalidInput("points must be a pose model's keypoints in its order; use "
+                       "as_pose_model(keypoints, model)", source=folder, field="names")
 
 
 def write_openpose(folder: str | os.PathLike[str], keypoints: Keypoints2D, *,
@@ -296,7 +327,7 @@ def write_openpose(folder: str | os.PathLike[str], keypoints: Keypoints2D, *,
     camera
         Which camera to write; may be left out when there is only one.
     model
-        The pose model; by default the one with as many keypoints.
+        The pose model; by default the one whose keypoints ``keypoints`` holds.
     """
     if not isinstance(keypoints, Keypoints2D):
         raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
@@ -308,10 +339,10 @@ def write_openpose(folder: str | os.PathLike[str], keypoints: Keypoints2D, *,
                                source=folder, field="camera")
         camera = keypoints.camera_names[0]
     one = keypoints.camera(camera)
-    names = _names(model, None if model is not None else one.n_points, folder)
+    names = _writer_names(model, one, folder)
     if one.names != names:
         raise InvalidInput("points must be the model's keypoints in its order; use "
-                           f"keypoints.select(keypoint_names({model or 'model'!r}))",
+                           f"as_pose_model(keypoints, {model or 'model'!r})",
                            source=folder, field="names")
     stem = re.sub(r"[^\w.-]", "_", camera)
     xy, conf = one.xy[0], one.confidence[0]
