@@ -18,8 +18,11 @@ from gaitscope.data import (
     Subject,
     Trial,
 )
+from gaitscope.io.pose2sim import Pose2SimProject
+from gaitscope.io.pose_model import PoseModelChoice
+from gaitscope.skeleton import POSE_MODEL_TITLES
 
-__all__ = ["summarize"]
+__all__ = ["summarize", "pose_model_rows"]
 
 Rows = list[tuple[str, str]]
 
@@ -106,6 +109,33 @@ def _keypoints(k: Keypoints2D) -> Rows:
             ("detected", f"{det.mean() * 100 if det.size else 0:.1f} % of keypoint-frames")]
 
 
+def pose_model_rows(choice: PoseModelChoice) -> Rows:
+    """The pose model keypoints were read with, how it was chosen and how well the
+    people's anatomy fits it."""
+    how = {"given": "as asked", "count": "the only model with this many points",
+           "anatomy": "told by the body's layout"}[choice.how]
+    rows = [("pose model", f"{choice.title} ({how})")]
+    if choice.checked:
+        others = [f"{POSE_MODEL_TITLES[m]} {100 * f:.0f} %" for m, f in choice.fit.items()
+                  if m != choice.model and f == f]
+        fit = choice.fit[choice.model]
+        rows.append(("anatomy check", f"hip–knee–ankle order fits {100 * fit:.0f} % of "
+                                      f"{choice.checked} frames"
+                                      + (f" ({', '.join(others)})" if others else "")))
+    return rows
+
+
+def _pose2sim(p: Pose2SimProject) -> Rows:
+    rows = [("Config.toml", ", ".join(str(c) for c in p.config) or "none"),
+            ("pose model (Config)", POSE_MODEL_TITLES[p.pose_model] if p.pose_model else "—"),
+            ("frame rate", f"{p.rate_hz:g} Hz" if p.rate_hz else "not stated"),
+            ("calibration", str(p.calibration))]
+    how = "by name" if p.matched_by == "name" else "in order"
+    rows += [(cam, f"{folder} (matched {how})") for cam, folder in
+             zip(p.rig.names, p.keypoints, strict=True)]
+    return rows
+
+
 def _depth(d: np.ndarray) -> Rows:
     valid = np.isfinite(d)
     rows = [("image", f"{d.shape[1]}×{d.shape[0]} px"),
@@ -119,7 +149,8 @@ def _depth(d: np.ndarray) -> Rows:
 def summarize(obj: Any) -> Rows:
     """(field, value) rows describing any gaitscope container or reader result."""
     for cls, fn in ((Trial, _trial), (Motion, _motion), (Angles, _angles), (CameraRig, _rig),
-                    (Pressure, _pressure), (Keypoints2D, _keypoints), (Events, _events)):
+                    (Pressure, _pressure), (Keypoints2D, _keypoints), (Events, _events),
+                    (PoseModelChoice, pose_model_rows), (Pose2SimProject, _pose2sim)):
         if isinstance(obj, cls):
             return fn(obj)
     if isinstance(obj, np.ndarray) and obj.ndim == 2:

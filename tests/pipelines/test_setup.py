@@ -101,8 +101,14 @@ def test_options_and_inputs_are_checked_by_name(tmp_path):
         mocap.check_inputs({"calibration": tmp_path / "none.toml"})
     assert e.value.field == "calibration" and "does not exist" in str(e.value)
     with pytest.raises(InvalidInput) as e:
-        mocap.check_inputs({})
+        SETUPS["rgbd"].check_inputs({})
+    assert e.value.field == "color" and "required" in str(e.value)
+    # the rig's calibration is required unless a Pose2Sim project gives it: asked for
+    # when the inputs are read
+    with pytest.raises(InvalidInput) as e:
+        execute(mocap, {}, {}, tmp_path / "out")
     assert e.value.field == "calibration" and "required" in str(e.value)
+    assert not (tmp_path / "out").exists()
 
 
 def test_execute_writes_nothing_when_the_run_fails(tmp_path):

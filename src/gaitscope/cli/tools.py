@@ -21,34 +21,70 @@ __all__ = ["info", "convert", "keypoints", "simulate", "demo", "report"]
 def info(
     path: Annotated[Path, typer.Argument(help="A C3D, TRC, MOT, CSV, calibration TOML, "
                                          "Bouguet .mat/.m, pressure export, depth PNG, "
-                                         "video, or OpenPose JSON folder.")],
+                                         "video, OpenPose JSON folder or Pose2Sim "
+                                         "project folder.")],
     rate_hz: Annotated[float | None, typer.Option(
         help="Frame rate for files that do not store one (OpenPose JSON: 30 Hz if not "
              "given) or to override a pressure export's.")] = None,
     depth_scale: Annotated[float, typer.Option(
         help="Raw depth units per metre of a depth PNG (1000: mm; 5000: TUM).")] = 1000.0,
+    pose_model: Annotated[str | None, typer.Option(
+        help="Pose model of OpenPose JSON keypoints (BODY_25, BODY_25B, HALPE_26, COCO-133, "
+             "COCO-17, COCO-18, MediaPipe-33); by default told from the files.")] = None,
 ) -> None:
     """Show what a file holds."""
     from gaitscope import io
+    from gaitscope.io.openpose import load_openpose, openpose_pose_model, read_openpose
+    from gaitscope.io.pose2sim import is_pose2sim_project, read_pose2sim_project
     from gaitscope.summary import summarize
 
-    fmt = io.format_of(path)
-    options: dict[str, object] = {}
-    if fmt.module == "openpose":
-        options["rate_hz"] = 30.0 if rate_hz is None else rate_hz
-        if rate_hz is None:
-            console.print("[yellow]note:[/] OpenPose JSON stores no frame rate; "
-                          "assuming 30 Hz (--rate-hz)")
-    elif fmt.module == "pressure" and rate_hz is not None:
-        options["rate_hz"] = rate_hz
-    elif fmt.module == "depth":
-        options["scale"] = depth_scale
-    obj = io.read(path, **options)
-    table = Table(title=Text(f"{path.name} — {fmt.name}"), show_header=False,
+    title, rows, notes = "", [], []
+    if is_pose2sim_project(path):
+        project = read_pose2sim_project(path)
+        title, rows = "Pose2Sim project", summarize(project)
+        folders = list(project.keypoints)
+        model = pose_model if pose_model is not None else project.pose_model
+        rate = rate_hz if rate_hz is not None else project.rate_hz
+    else:
+        fmt = io.format_of(path)
+        title, folders, model, rate = fmt.name, [], pose_model, rate_hz
+        if fmt.module == "openpose":
+            folders = [path]
+        else:
+            options: dict[str, object] = {}
+            if fmt.module == "pressure" and rate_hz is not None:
+                options["rate_hz"] = rate_hz
+            elif fmt.module == "depth":
+                options["scale"] = depth_scale
+            rows = summarize(io.read(path, **options))
+    if folders:
+        if rate is None:
+            rate = 30.0
+            notes.append("OpenPose JSON stores no frame rate; assuming 30 Hz (--rate-hz)")
+        rec = load_openpose(folders, model=model)
+        try:
+            choice = openpose_pose_model(rec, model=model)
+        except InvalidInput as exc:          # shown, not refused: which model is the question
+            if model is not None or exc.field != "model":
+                raise
+            n_frames = max(len(c) for c in rec.frames)
+            rows += [("cameras", ", ".join(rec.camera_names)),
+                     ("keypoints", f"{rec.n_points or 0} per person"),
+                     ("frames", f"{n_frames} @ {rate:g} Hz"),
+                     ("people", f"up to {rec.most_people} in a frame")]
+            notes.append(exc.message)
+        else:
+            rows += summarize(read_openpose(rec, rate_hz=rate, model=choice.model))
+            rows += summarize(choice)
+            if choice.note:
+                notes.append(choice.note)
+    for note in notes:
+        console.print(Text.assemble(("note: ", "yellow"), note))
+    table = Table(title=Text(f"{path.name} — {title}"), show_header=False,
                   title_justify="left")
     table.add_column("field", style="bold")
     table.add_column("value", overflow="fold")
-    for key, value in summarize(obj):
+    for key, value in rows:
         table.add_row(key, Text(value))
     console.print(table)
 
@@ -73,12 +109,22 @@ def keypoints(
     = Path("keypoints"),
     rate_hz: Annotated[float | None, typer.Option(
         help="Frame rate (default: the video's; 30 for an image folder).")] = None,
+    pose_model: Annotated[str, typer.Option(
+        help="Pose model to write the keypoints in (MediaPipe-33, or BODY_25, BODY_25B, "
+             "HALPE_26, COCO-133, COCO-17, COCO-18 for other tools: points MediaPipe does "
+             "not find are written as not detected).")] = "mediapipe33",
 ) -> None:
     """2D pose keypoints of a video with MediaPipe Pose (offline; the [pose] extra)."""
     from gaitscope import io
     from gaitscope.detect.pose import MediaPipePose, detect_frames
+    from gaitscope.io.openpose import as_pose_model
     from gaitscope.io.video import iter_frames, video_info
+    from gaitscope.skeleton import POSE_MODEL_TITLES, keypoint_names, pose_model_key
 
+    try:                                # a bad name fails before the video is read
+        model = pose_model_key(pose_model)
+    except InvalidInput as exc:
+        raise InvalidInput(exc.message, source="keypoints", field="pose_model") from None
     rate = rate_hz if rate_hz is not None else \
         (30.0 if video.is_dir() else video_info(video).rate_hz)
     backend = MediaPipePose()
@@ -86,9 +132,15 @@ def keypoints(
         kp = detect_frames(backend, iter_frames(video), rate_hz=rate,
                            camera_name=video.stem if video.is_file() else video.name)
         backend.close()
-        io.write(out, kp)
+        io.write(out, as_pose_model(kp, model))
     seen = np.isfinite(kp.xy[0, :, :, 0]).any(axis=1).mean()
-    console.print(Text(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out}"))
+    lacking = [n for n in keypoint_names(model) if n not in kp.names]
+    if lacking:
+        console.print(Text.assemble(("note: ", "yellow"),
+                                    f"MediaPipe finds no {', '.join(lacking)}: written as not "
+                                    f"detected in {POSE_MODEL_TITLES[model]}"))
+    console.print(Text(f"{kp.n_frames} frames, a person in {100 * seen:.0f} %; wrote {out} "
+                       f"({POSE_MODEL_TITLES[model]})"))
 
 
 keypoints.__doc__ = help_text(keypoints.__doc__ or "")

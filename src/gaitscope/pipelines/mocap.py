@@ -36,7 +36,6 @@ from gaitscope.camera.sync import DropSync, refine_offsets, resample_to_common
 from gaitscope.camera.triangulate import triangulate
 from gaitscope.data import CameraRig, Keypoints2D, Subject, Trial
 from gaitscope.errors import InvalidInput
-from gaitscope.io.openpose import read_openpose, read_openpose_people
 from gaitscope.pipelines.analyze import (
     MEASURE,
     Analysis,
@@ -44,6 +43,12 @@ from gaitscope.pipelines.analyze import (
     analyze_trial,
     measurements_from,
     write_analysis,
+)
+from gaitscope.pipelines.keypoints import (
+    POSE_MODEL,
+    project_inputs,
+    read_rig_keypoints,
+    subject_keypoints,
 )
 from gaitscope.pipelines.setup import (
     Input,
@@ -384,29 +389,41 @@ def _offsets(text: str | None, n_cameras: int) -> np.ndarray | None:
 
 
 def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
-    tracks, folders = inputs["tracks"], inputs["keypoints"]
+    tracks = inputs["tracks"]
+    given = project_inputs(inputs["project"], rig=io.read_rig(inputs["calibration"])
+                           if inputs["calibration"] is not None else None,
+                           keypoints=inputs["keypoints"], rate_hz=options["rate_hz"],
+                           pose_model=options["pose_model"])
+    rig, folders, rate = given["rig"], given["keypoints"], given["rate_hz"]
+    if rig is None:
+        raise InvalidInput("is required (or a Pose2Sim project holding one)", source=_SOURCE,
+                           field="calibration")
     if (tracks is None) == (not folders):
         raise InvalidInput("give either tracks (a track file) or keypoints (one OpenPose "
-                           "folder per camera)", source=_SOURCE, field="tracks")
-    rig = io.read_rig(inputs["calibration"])
-    rate = options["rate_hz"]
+                           "folder per camera, or a Pose2Sim project)", source=_SOURCE,
+                           field="tracks")
     if folders and rate is None:
         raise InvalidInput("OpenPose JSON stores no frame rate; give rate_hz (--rate-hz)",
                            source=_SOURCE, field="rate_hz")
+    calibration = inputs["calibration"] or given["calibration"]
     data: dict[str, Any] = {"rig": rig, "source": join_paths(tracks or folders),
-                            "calibration": calibration_brief(inputs["calibration"])}
+                            "calibration": calibration_brief(calibration), "rate_hz": rate,
+                            "keypoint_notes": given["notes"]}
     if options["people"]:
         if not folders:
             raise InvalidInput("several people need keypoints (one OpenPose folder per "
                                "camera)", source=_SOURCE, field="people")
-        data["people"] = read_openpose_people(folders)
+        found = read_rig_keypoints(folders, rig, rate_hz=rate, pose_model=given["pose_model"],
+                                   every_person=True)
+        data["people"] = found["crowd"]
     elif tracks is not None:
         data["tracks"] = io.read(tracks)
-    else:
-        kp = read_openpose(list(folders), rate_hz=rate)
-        if kp.n_cameras == len(rig):               # folders are in the rig's camera order
-            kp = dataclasses.replace(kp, camera_names=rig.names)
-        data["tracks"] = kp
+    else:                 # one subject: several people in view are told apart in _compute
+        found = read_rig_keypoints(folders, rig, rate_hz=rate, pose_model=given["pose_model"])
+        data.update({k: found[k] for k in ("tracks", "crowd") if k in found})
+    if folders:
+        data["pose_model"] = found["pose_model"]
+        data["keypoint_notes"] = data["keypoint_notes"] + found["notes"]
     data["drop"] = io.read(inputs["drop"]) if inputs["drop"] is not None else None
     subject = None
     if inputs["subject"] is not None:
@@ -429,6 +446,13 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]
     if drop is not None and offsets is not None:
         raise InvalidInput("give the dropped object or known offsets, not both",
                            source=_SOURCE, field="offsets_ms")
+    notes = list(data.get("keypoint_notes", []))
+    if "crowd" in data:          # several people in view: the one the cameras agree on
+        known = offsets if drop is None else drop_sync(drop).offsets_s_
+        tracks, who = subject_keypoints(data["crowd"], rig, rate_hz=data["rate_hz"],
+                                        offsets_s=known)
+        data = {**data, "tracks": tracks}
+        notes.append(who)
     if "people" in data:
         gravity, tilt = np.full(3, np.nan), 0.0
         if drop is not None:          # sync and level once, for everyone in view
@@ -439,7 +463,7 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]
             if options["level"]:
                 rig, tilt = level_rig(rig, gravity, sd)
         detections, names = data["people"]
-        results = run_mocap_people(detections, names, rig, rate_hz=options["rate_hz"],
+        results = run_mocap_people(detections, names, rig, rate_hz=data["rate_hz"],
                                    offsets_s=offsets, **common)
         for r in results:
             r.gravity_m_s2, r.tilt_deg = gravity, tilt
@@ -451,6 +475,8 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]
     for r in results:
         if data["calibration"] is not None:
             r.quality["calibration"] = data["calibration"]
+        if "pose_model" in data:
+            r.quality.update(pose_model=data["pose_model"], keypoint_notes=notes)
     return results if "people" in data else results[0]
 
 
@@ -466,7 +492,8 @@ def _write(result: MocapResult | list[MocapResult], folder: ResultFolder,
 
 def _summary(result: MocapResult | list[MocapResult], inputs: Mapping[str, Any]) -> Summary:
     if not isinstance(result, MocapResult):
-        out = Summary(lines=[f"{len(result)} people found"])
+        out = Summary(lines=[f"{len(result)} people found"],
+                      notes=list(result[0].quality.get("keypoint_notes", [])) if result else [])
         for k, r in enumerate(result):
             a = r.analysis
             out.lines.append(f"person {k + 1}: {a.model} angles, speed "
@@ -474,7 +501,7 @@ def _summary(result: MocapResult | list[MocapResult], inputs: Mapping[str, Any])
                              f"→ person_{k + 1}")
         return out
     q = result.quality
-    out = Summary(lines=[
+    out = Summary(notes=list(q.get("keypoint_notes", [])), lines=[
         f"{len(q['cameras'])} cameras, offsets " + ", ".join(f"{v:.1f}" for v in q["offsets_ms"])
         + f" ms; reprojection median {q['reprojection_px_median']:.2f} px, 95 % "
           f"{q['reprojection_px_p95']:.2f} px"])
@@ -497,6 +524,8 @@ def discover(root: Path, exclude: Sequence[Path] = ()) -> list[tuple[Path, dict[
     folder per camera (named as the calibration's cameras)."""
     found = []
     for folder, inputs in discover_folders(SETUP, root, exclude):
+        if "calibration" not in inputs:
+            continue
         if "tracks" not in inputs:
             cams = folder / "keypoints"
             if not cams.is_dir():
@@ -516,12 +545,16 @@ SETUP = Setup(
     name="mocap",
     help="Reconstruct 3D trajectories from 2D tracks and a calibration, then analyse the walk.",
     inputs=(
-        Input("calibration", "The rig's calibration TOML (from gaitscope calibrate).",
-              required=True, layout=("rig.toml", "calibration.toml")),
+        Input("calibration", "The rig's calibration TOML (from gaitscope calibrate); "
+              "required unless a Pose2Sim project gives it.",
+              layout=("rig.toml", "calibration.toml")),
         Input("tracks", "2D tracks of every camera: a gaitscope track file (.npz).",
               layout=("markers.npz", "tracks.npz")),
         Input("keypoints", "An OpenPose JSON folder per camera, in the calibration's camera "
               "order (repeat the option).", kind="files"),
+        Input("project", "A Pose2Sim project folder, read as it is: the calibration in its "
+              "calibration folder, the keypoints in pose/, the pose model and frame rate of "
+              "its Config.toml.", kind="folder"),
         Input("drop", "The dropped object's 2D tracks (.npz): synchronises the cameras and "
               "levels the floor with gravity.", layout=("drop.npz",)),
         Input("subject", "A C3D holding the subject's measurements (e.g. the static trial).",
@@ -529,6 +562,7 @@ SETUP = Setup(
     ),
     options=(
         Option("rate_hz", "Frame rate of OpenPose JSON (which stores none), Hz."),
+        POSE_MODEL,
         Option("offsets_ms", "Known camera start offsets, ms, comma-separated (instead of a "
                "dropped object).", None, str),
         MEASURE,

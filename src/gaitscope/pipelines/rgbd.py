@@ -24,9 +24,9 @@ from gaitscope import io
 from gaitscope.data import Camera, Keypoints2D, Motion, PoseSequence, Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.io.depth import read_rgbd_frames
-from gaitscope.io.openpose import read_openpose
 from gaitscope.io.tum import read_tum_poses
 from gaitscope.pipelines.analyze import Analysis, analysis_row, analyze_trial, write_analysis
+from gaitscope.pipelines.keypoints import POSE_MODEL, read_keypoints
 from gaitscope.pipelines.setup import (
     Input,
     Option,
@@ -289,13 +289,17 @@ def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, An
                                             options))
     colors, depths = read_rgbd_frames(inputs["color"], inputs["depth"],
                                       depth_scale=options["depth_scale"])
+    keypoints, notes = read_keypoints(inputs["keypoints"], rate_hz=options["rate_hz"],
+                                      pose_model=options["pose_model"])
     return {"colors": colors, "depths": depths, "camera": cam, "map": kf_map,
-            "keypoints": read_openpose(inputs["keypoints"], rate_hz=options["rate_hz"])}
+            "keypoints": keypoints, "keypoint_notes": notes}
 
 
 def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> RGBDResult:
-    return run_rgbd(data["colors"], data["depths"], data["keypoints"], data["camera"],
-                    keyframe_map=data["map"], mask=options["mask"])
+    result = run_rgbd(data["colors"], data["depths"], data["keypoints"], data["camera"],
+                      keyframe_map=data["map"], mask=options["mask"])
+    result.notes[:0] = data["keypoint_notes"]          # how the keypoints were read, first
+    return result
 
 
 def _write(result: RGBDResult, folder: ResultFolder, options: Mapping[str, Any]) -> None:
@@ -346,6 +350,7 @@ SETUP = Setup(
     ),
     options=(
         Option("rate_hz", "Frame rate, Hz.", default_of(RGBDCapture, "rate_hz")),
+        POSE_MODEL,
         _DEPTH_SCALE,
         Option("mask", "Leave the walker out of the images the moving camera locates itself "
                "by.",

@@ -29,8 +29,8 @@ from gaitscope.data import Camera, Keypoints2D, Pressure
 from gaitscope.detect.pose import MediaPipePose, detect_frames
 from gaitscope.errors import InvalidInput
 from gaitscope.io.corners import read_frame_corners
-from gaitscope.io.openpose import read_openpose
 from gaitscope.io.video import iter_frames
+from gaitscope.pipelines.keypoints import POSE_MODEL, read_keypoints
 from gaitscope.pipelines.setup import (
     Input,
     Option,
@@ -294,19 +294,24 @@ def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, An
     if (inputs["keypoints"] is None) == (inputs["video"] is None):
         raise InvalidInput("give either keypoints (an OpenPose folder) or a video",
                            source=_SOURCE, field="keypoints")
-    rate = options["rate_hz"]
+    rate, notes = options["rate_hz"], []
     if inputs["keypoints"] is not None:
-        kp = read_openpose(inputs["keypoints"], rate_hz=rate)
+        kp, notes = read_keypoints(inputs["keypoints"], rate_hz=rate,
+                                   pose_model=options["pose_model"])
     else:
         kp = detect_frames(MediaPipePose(), iter_frames(inputs["video"]), rate_hz=rate)
     return {"pressure": io.read(inputs["pressure"]),
             "camera": io.read_rig(inputs["camera"], field="camera")[0],
-            "corners": read_frame_corners(inputs["corners"]), "keypoints": kp}
+            "corners": read_frame_corners(inputs["corners"]), "keypoints": kp,
+            "keypoint_notes": notes}
 
 
 def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> WalkwayResult:
-    return run_walkway(data["pressure"], data["keypoints"], data["camera"], data["corners"],
-                       side=options["side"], fit_pass=options["fit"], smooth=options["smooth"])
+    result = run_walkway(data["pressure"], data["keypoints"], data["camera"], data["corners"],
+                         side=options["side"], fit_pass=options["fit"],
+                         smooth=options["smooth"])
+    result.notes[:0] = data["keypoint_notes"]          # how the keypoints were read, first
+    return result
 
 
 def _write(result: WalkwayResult, folder: ResultFolder, options: Mapping[str, Any]) -> None:
@@ -347,6 +352,7 @@ SETUP = Setup(
     ),
     options=(
         Option("rate_hz", "Camera frame rate, Hz.", 30.0),
+        POSE_MODEL,
         Option("side", "R: camera on the walker's right; L: left.",
                default_of(run_walkway, "side"), str, choices=("R", "L")),
         Option("smooth", "Low-pass the feet distance and the foot tracks for detector "
