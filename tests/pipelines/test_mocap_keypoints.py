@@ -96,24 +96,33 @@ def test_a_named_pose_model_of_another_count_is_one_clear_error(two_person_lab, 
     assert not (tmp_path / "out").exists()
 
 
-def _pose2sim_project(root, *, by_name: bool, split_levels: bool = False):
+def _pose2sim_project(root, *, by_name: bool, split_levels: bool = False,
+                      legacy: bool = False):
     """A Pose2Sim trial holding the twin's HALPE_26 keypoints: Config.toml, a calibration
     folder with Calib_scene.toml, pose/<cam>_json/.  ``split_levels``: the pose model in
-    the session's Config.toml and the calibration at the session level, as in a batch."""
+    the session's Config.toml and the calibration at the session level, as in a batch.
+    ``legacy``: Pose2Sim's layout before 0.5 (User/Config.toml with ``[pose-2d]``,
+    calib-2d/, pose-2d/)."""
     rig, motion, height = twin_walker(seed=5, duration_s=3.2)
     names = rig.names if by_name else tuple(f"cam{k + 1:02d}" for k in range(len(rig)))
     trial = root / "session" / "trial" if split_levels else root / "trial"
     top = root / "session" if split_levels else trial
-    (trial / "pose").mkdir(parents=True)
+    pose_dir, calib_dir = ("pose-2d", "calib-2d") if legacy else ("pose", "calibration")
+    (trial / pose_dir).mkdir(parents=True)
     kp, _ = write_twin_json(trial / "tmp", rig, motion, "halpe26", height)
     for cam, name in zip(rig.names, names, strict=True):
-        (trial / "tmp" / cam).rename(trial / "pose" / f"{name}_json")
+        (trial / "tmp" / cam).rename(trial / pose_dir / f"{name}_json")
     (trial / "tmp").rmdir()
-    (top / "calibration").mkdir(exist_ok=True)
-    io.write(top / "calibration" / "Calib_scene.toml", CameraRig(tuple(rig)))
+    (top / calib_dir).mkdir(exist_ok=True)
+    io.write(top / calib_dir / "Calib_scene.toml", CameraRig(tuple(rig)))
     pose = "[pose]\npose_model = 'HALPE_26'\nvid_img_extension = 'mp4'\n"
     project = "[project]\nframe_rate = 25\nmulti_person = false\n"
-    if split_levels:
+    if legacy:
+        (trial / "User").mkdir()
+        (trial / "User" / "Config.toml").write_text(
+            "[project]\nframe_rate = 25\ncalib_folder_name = 'calib-2d'\n"
+            "pose_folder_name = 'pose-2d'\n[pose-2d]\npose_model = 'HALPE_26'\n")
+    elif split_levels:
         (top / "Config.toml").write_text(pose)
         (trial / "Config.toml").write_text(project)
     else:
@@ -162,6 +171,24 @@ def test_a_pose2sim_project_is_read_as_it_is(tmp_path, capsys, by_name, split):
     assert code in (0, None), err
     out = " ".join(out.split())
     assert "Pose2Sim project" in out and "HALPE_26 (as asked)" in out
+
+
+def test_a_pose2sim_project_of_the_former_layout_is_read_as_it_is(tmp_path):
+    from gaitscope.io.pose2sim import is_pose2sim_project, read_pose2sim_project
+
+    trial, rig = _pose2sim_project(tmp_path, by_name=False, legacy=True)[:2]
+    assert is_pose2sim_project(trial)
+    project = read_pose2sim_project(trial)
+    assert project.config == (trial / "User" / "Config.toml",)
+    assert project.pose_model == "halpe26" and project.rate_hz == 25.0
+    assert project.calibration == trial / "calib-2d" / "Calib_scene.toml"
+    assert project.rig.names == rig.names and project.matched_by == "order"
+    assert [p.parent.name for p in project.keypoints] == ["pose-2d"] * len(rig)
+    (trial / "User" / "Config.toml").write_text("[pose-2d]\npose_model = 'BODY_135'\n")
+    from gaitscope.errors import InvalidInput
+    with pytest.raises(InvalidInput, match="unknown pose model") as e:
+        read_pose2sim_project(trial)
+    assert e.value.field == "pose-2d.pose_model"
 
 
 def test_a_pose2sim_project_without_its_parts_is_named(tmp_path, capsys):

@@ -11,12 +11,15 @@ Pose2Sim (and Sports2D before it) lays a trial out as::
 In a batch session the trial's Config.toml may leave a key to the one of the level
 above (participant, then session), and the calibration folder belongs to the session:
 both are looked for in the trial folder first, then up to two levels above, as
-Pose2Sim does.  The calibration folder is the one whose name contains ``calib`` (any
-case); its newest ``*.toml`` is read, else its Qualisys ``*.qca.txt`` (with the
-Config's ``binning_factor``).  The pose folders are those of ``pose/`` whose name
-contains ``json``; they are matched to the calibration's cameras by name
-(``cam01_json`` ↔ ``cam01``), else, as Pose2Sim does, in the order of the last number
-in their names against the calibration's order.
+Pose2Sim does.  Pose2Sim before 0.5 laid a trial out as ``User/Config.toml`` (its pose
+model under ``[pose-2d]``), ``calib-2d/`` and ``pose-2d/`` (the folder names in its
+``[project]`` ``calib_folder_name`` and ``pose_folder_name``, the Qualisys binning
+under ``[calibration.qca]``); such a trial is read as it is too.  The calibration
+folder is the one whose name contains ``calib`` (any case); its newest ``*.toml`` is
+read, else its Qualisys ``*.qca.txt`` (with the Config's ``binning_factor``).  The pose
+folders are those of ``pose/`` whose name contains ``json``; they are matched to the
+calibration's cameras by name (``cam01_json`` ↔ ``cam01``), else, as Pose2Sim does, in
+the order of the last number in their names against the calibration's order.
 
 :func:`read_pose2sim_project` gives the paths and settings; the keypoints themselves
 are read by :mod:`gaitscope.io.openpose`.
@@ -43,6 +46,8 @@ __all__ = ["Pose2SimProject", "is_pose2sim_project", "read_pose2sim_project"]
 _FMT = "Pose2Sim project"
 _LEVELS = 2                        # levels above the trial: participant, session
 _VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv")
+_CONFIGS = ("Config.toml", "User/Config.toml")        # current, then before Pose2Sim 0.5
+_POSE_FOLDERS = ("pose", "pose-2d")
 
 
 @dataclass(frozen=True)
@@ -81,13 +86,14 @@ class Pose2SimProject:
 
 
 def is_pose2sim_project(folder: str | os.PathLike[str]) -> bool:
-    """Whether ``folder`` looks like a Pose2Sim trial (a ``pose/`` folder of ``*json*``
-    folders, beside a Config.toml or a calibration folder)."""
+    """Whether ``folder`` looks like a Pose2Sim trial (a ``pose/`` or ``pose-2d/``
+    folder of ``*json*`` folders, beside a Config.toml or a calibration folder)."""
     p = Path(folder)
-    pose = p / "pose"
-    return p.is_dir() and pose.is_dir() and any(
-        d.is_dir() and "json" in d.name.lower() for d in pose.iterdir()) and (
-        (p / "Config.toml").is_file() or _calibration_folder(p) is not None)
+    return p.is_dir() and any(
+        (p / name).is_dir() and any(d.is_dir() and "json" in d.name.lower()
+                                    for d in (p / name).iterdir())
+        for name in _POSE_FOLDERS) and (
+        any((p / c).is_file() for c in _CONFIGS) or _calibration_folder(p) is not None)
 
 
 def _last_number(name: str) -> tuple[int, str]:
@@ -98,10 +104,11 @@ def _last_number(name: str) -> tuple[int, str]:
 def _configs(folder: Path) -> list[tuple[Path, dict[str, Any]]]:
     out = []
     for level in [folder, *list(folder.parents)[:_LEVELS]]:
-        path = level / "Config.toml"
-        if path.is_file():
-            with reading(path, "Pose2Sim Config.toml"):
-                out.append((path, tomllib.loads(path.read_bytes().decode("utf-8"))))
+        for name in _CONFIGS:
+            path = level / name
+            if path.is_file():
+                with reading(path, "Pose2Sim Config.toml"):
+                    out.append((path, tomllib.loads(path.read_bytes().decode("utf-8"))))
     return out
 
 
@@ -115,18 +122,21 @@ def _setting(configs: list[tuple[Path, dict[str, Any]]], table: str, key: str
     return None, None
 
 
-def _calibration_folder(folder: Path) -> Path | None:
+def _calibration_folder(folder: Path, named: Any = None) -> Path | None:
     for level in [folder, *list(folder.parents)[:_LEVELS]]:
         if not level.is_dir():
             continue
+        if isinstance(named, str) and named and (level / named).is_dir():
+            return level / named
         found = sorted(d for d in level.iterdir() if d.is_dir() and "calib" in d.name.lower())
         if found:
             return found[0]
     return None
 
 
-def _calibration(folder: Path, binning: Any, where: Path | None) -> tuple[Path, CameraRig]:
-    calib = _calibration_folder(folder)
+def _calibration(folder: Path, named: Any, binning: Any, where: Path | None,
+                 field: str) -> tuple[Path, CameraRig]:
+    calib = _calibration_folder(folder, named)
     if calib is None:
         raise InvalidInput("no calibration folder (a folder named like 'calibration') in the "
                            "trial or the two levels above", source=folder, field="calibration")
@@ -138,15 +148,16 @@ def _calibration(folder: Path, binning: Any, where: Path | None) -> tuple[Path, 
         b = 1 if binning is None else binning
         if isinstance(b, bool) or not isinstance(b, int) or b < 1:
             raise InvalidInput(f"expected a whole number ≥ 1, got {binning!r}", source=where,
-                               field="calibration.convert.qualisys.binning_factor")
+                               field=field)
         return qca[0], read_qualisys_calibration(qca[0], binning_factor=b)
     raise InvalidInput("no calibration file (*.toml, or a Qualisys *.qca.txt) in it",
                        source=calib, field="calibration")
 
 
-def _pose_folders(folder: Path, rig: CameraRig) -> tuple[tuple[Path, ...], str]:
-    pose = folder / "pose"
-    if not pose.is_dir():
+def _pose_folders(folder: Path, rig: CameraRig, named: Any) -> tuple[tuple[Path, ...], str]:
+    names = ((named,) if isinstance(named, str) and named else ()) + _POSE_FOLDERS
+    pose = next((folder / n for n in names if (folder / n).is_dir()), None)
+    if pose is None:
         raise InvalidInput("no pose/ folder (the 2D keypoints, one *_json folder per "
                            "camera)", source=folder, field="pose")
     dirs = sorted((d for d in pose.iterdir() if d.is_dir() and "json" in d.name.lower()),
@@ -205,22 +216,33 @@ def read_pose2sim_project(folder: str | os.PathLike[str], *, rig: CameraRig | No
                            source=root, field="project")
     configs = _configs(root)
     model, model_src = _setting(configs, "pose", "pose_model")
+    table = "pose"
+    if model is None:                                   # before Pose2Sim 0.5
+        (model, model_src), table = _setting(configs, "pose-2d", "pose_model"), "pose-2d"
     key = None
     if model is not None:
         try:
             key = pose_model_key(str(model))
         except InvalidInput as exc:
-            raise InvalidInput(exc.message, source=model_src, field="pose.pose_model") from None
+            raise InvalidInput(exc.message, source=model_src,
+                               field=f"{table}.pose_model") from None
     rate, rate_src = _setting(configs, "project", "frame_rate")
     extension, _ = _setting(configs, "pose", "vid_img_extension")
     convert, convert_src = _setting(configs, "calibration", "convert")
-    binning = None
+    binning, binning_field = None, "calibration.convert.qualisys.binning_factor"
     if isinstance(convert, dict) and isinstance(convert.get("qualisys"), dict):
         binning = convert["qualisys"].get("binning_factor")
+    else:                                               # before Pose2Sim 0.5
+        qca, convert_src = _setting(configs, "calibration", "qca")
+        if isinstance(qca, dict):
+            binning, binning_field = qca.get("binning_factor"), "calibration.qca.binning_factor"
     calibration = None
     if rig is None:
-        calibration, rig = _calibration(root, binning, convert_src)
-    keypoints, how = _pose_folders(root, rig)
+        calibration, rig = _calibration(root, _setting(configs, "project",
+                                                       "calib_folder_name")[0],
+                                        binning, convert_src, binning_field)
+    keypoints, how = _pose_folders(root, rig,
+                                   _setting(configs, "project", "pose_folder_name")[0])
     return Pose2SimProject(root, tuple(p for p, _ in configs), key,
                            _rate(root, rate, rate_src, extension), calibration, rig, keypoints,
                            how)
