@@ -63,12 +63,19 @@ FOLDER = {"PiG_Motion-FlatFoot-Hole": "btk", "PiG_Motion-FlatFoot-One": "btk",
           "HC002D06": "biomechzoo", "HC002D25": "biomechzoo", "test_small": "gaitalytics"}
 
 
+# HC002D25 turns (its heading is 37° off the lab axis Vicon reads it along): compared
+# in Vicon's convention.  The straight walks lie within 0.6° of a lab axis, which the
+# walk's own heading then is (kinematics.progression), so the default reproduces Vicon.
+TURNING = {"HC002D25"}
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_angles_match_vicon_plug_in_gait(name):
     static, diameter_m, offsets, measured = CASES[name]
     walk = _trial(FOLDER[name], f"{name}.c3d")
     model = PlugInGait(flat_foot=True, marker_diameter_m=diameter_m,
-                       measurements=dict(walk.subject.parameters), foot_offsets_rad=offsets)
+                       measurements=dict(walk.subject.parameters), foot_offsets_rad=offsets,
+                       progression="lab" if name in TURNING else "walk")
     if static is not None:
         model.calibrate(_trial(*static))
     rmse = _rmse(model.angles(walk), walk.angles)

@@ -11,6 +11,7 @@ import numpy as np
 
 __all__ = [
     "unit", "frame_from_xz", "frame_from_yz", "chord_centre", "davis_hip_centres",
+    "harrington_hip_centres",
     "relative", "cardan_yxz", "cardan_yzx", "rot_y", "rot_z",
 ]
 
@@ -97,6 +98,33 @@ def davis_hip_centres(leg_length_m: float, inter_asis_m: float, asis_trochanter_
         out[i, 1] = sign * (inter_asis_m / 2.0 - c * np.sin(theta))
         out[i, 2] = (-at - marker_radius_m) * np.sin(beta) - c * np.cos(theta) * np.cos(beta)
     return out
+
+
+def harrington_hip_centres(pelvis_width_m: float, pelvis_depth_m: float) -> np.ndarray:
+    """Hip joint centres in the pelvis frame by Harrington et al. (2007), J Biomech 40:595.
+
+    Their regression (ISB pelvis frame: X anterior, Y up, Z right, origin mid-ASIS):
+    ``x = −0.24 PD − 9.9 mm``, ``y = −0.30 PW − 10.9 mm``, ``z = ±(0.33 PW + 7.3 mm)``,
+    with PW the inter-ASIS and PD the mid-ASIS to mid-PSIS (or sacral marker) distance.
+    Assumption: PW and PD are measured between the skin markers as given, without
+    removing the marker radius (the regression was fitted to landmark positions; a
+    14 mm marker makes PD about 14 mm longer, moving the centre 3 mm posterior).
+
+    Parameters
+    ----------
+    pelvis_width_m, pelvis_depth_m
+        PW and PD, metres.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(2, 3)``: (left, right) hip centres, metres, in the Plug-in-Gait pelvis
+        frame (origin mid-ASIS, X anterior, Y left, Z up).
+    """
+    x = -0.24 * pelvis_depth_m - 0.0099
+    y = 0.33 * pelvis_width_m + 0.0073
+    z = -0.30 * pelvis_width_m - 0.0109
+    return np.array([[x, y, z], [x, -y, z]])
 
 
 def relative(proximal: np.ndarray, distal: np.ndarray) -> np.ndarray:

@@ -2,14 +2,19 @@
 
 The model follows the published Plug-in Gait (Vicon) method:
 
-- pelvis frame from LASI/RASI and the sacrum (SACR, else the mid-point of LPSI/RPSI):
-  origin mid-ASIS, X anterior, Y left, Z up;
+- pelvis frame from LASI/RASI and the sacrum (SACR, else the mid-point of LPSI/RPSI,
+  frame by frame: a SACR label that is there but not seen in a frame falls back to
+  the PSIs there): origin mid-ASIS, X anterior, Y left, Z up;
 - hip centres by the Davis et al. (1991) regression in the pelvis frame (mean leg
   length, inter-ASIS distance, ASIS–trochanter distance or its regression
-  ``0.1288 · leg length − 48.56 mm``, marker radius);
+  ``0.1288 · leg length − 48.56 mm``, marker radius); or, for marker sets without leg
+  length, by Harrington et al. (2007) from the pelvis's width and depth; or the mean
+  position in the pelvis frame of hip-centre points the file holds (OpenCap's);
 - knee centre from the hip centre, THI and KNE by the chord function at half the knee
   width plus the marker radius from KNE; ankle centre likewise from the knee centre,
-  TIB and ANK with the ankle width;
+  TIB and ANK with the ankle width.  Where a medial marker is seen (KNM at the knee,
+  MED at the ankle, as the OpenSim and OpenCap marker sets have), the centre is the
+  mid-point of the lateral and medial markers instead, and no width or wand is needed;
 - thigh and tibia frames: Z from the distal to the proximal centre, Y (left) along the
   centre–lateral-marker line, X anterior;
 - foot: the uncorrected foot (X from the ankle centre to TOE, Y the ankle flexion axis)
@@ -17,9 +22,11 @@ The model follows the published Plug-in Gait (Vicon) method:
   measures against the HEE→TOE line of the static trial (heel at toe height with
   ``flat_foot``);
 - angles as Cardan sequences (flexion about the proximal Y first), with Plug-in Gait's
-  sign conventions per side; pelvis and foot progression relative to the progression
-  frame (X along the walking direction on the dominant lab axis, Z up).
+  sign conventions per side; pelvis and foot progression relative to the direction of
+  progression (:mod:`gaitscope.kinematics.progression`: the walk's own heading, or the
+  lab axis along the walk as Vicon reads it).
 
+Where each subject measurement comes from: :mod:`gaitscope.kinematics.measurements`.
 Lab Z must be vertical (up), as in Vicon files.
 """
 
@@ -31,14 +38,17 @@ import numpy as np
 
 from gaitscope.data.angles import Angles
 from gaitscope.data.motion import Motion
-from gaitscope.data.subject import SUBJECT_PARAMETERS
 from gaitscope.data.trial import Trial
 from gaitscope.errors import CalibrationError, InvalidInput
 from gaitscope.kinematics import _pig_geometry as geo
-from gaitscope.skeleton import PIG_ANGLE_COMPONENTS, PIG_MARKERS, pig_label
+from gaitscope.kinematics import _pig_markers as pm
+from gaitscope.kinematics._pig_markers import HIP_CENTRES
+from gaitscope.kinematics.measurements import Measurement, completed, subject_measurements
+from gaitscope.kinematics.progression import Progression, progression_frame
+from gaitscope.skeleton import PIG_ANGLE_COMPONENTS, pig_label
 
 __all__ = ["PlugInGait", "PIG_OUTPUTS", "JOINT_CENTRES", "PIG_MARKERS_NEEDED",
-           "has_pig_markers"]
+           "HIP_CENTRES", "has_pig_markers"]
 
 PIG_OUTPUTS: tuple[str, ...] = tuple(
     f"{s}{j}Angles" for j in ("Pelvis", "Hip", "Knee", "Ankle", "FootProgress") for s in "LR")
@@ -58,16 +68,7 @@ _SIGNS = {
     "Ankle": {"l": (-1, -1, -1), "r": (-1, 1, 1)},
     "FootProgress": {"l": (1, 1, -1), "r": (1, -1, 1)},
 }
-_DISPLACEMENT_FOR_PROGRESSION_M = 0.5
-
-
-def _marker(motion: Motion, label: str, source: str) -> np.ndarray:
-    """Trajectory ``(frames, 3)`` of a PiG label, or of its canonical name."""
-    for name in (label, PIG_MARKERS.get(label, label)):
-        if name in motion.names:
-            return motion[name]
-    raise InvalidInput(f"marker {label} ({PIG_MARKERS.get(label, label)}) is missing",
-                       source=source, field=label)
+_VICON_MARKER_DIAMETER_M = 0.014   # Vicon's default, used when no source gives one
 
 
 class PlugInGait:
@@ -79,28 +80,45 @@ class PlugInGait:
         The foot was flat on the floor in the static trial: the heel is taken at the
         toe marker's height when the static foot offsets are measured.
     marker_diameter_m
-        Marker diameter, metres (Vicon's default 14 mm).
+        Marker diameter, metres; ``None``: the subject's ``marker_diameter_m`` (the
+        static's, else the walk's ``PROCESSING:MarkerDiameter``), else Vicon's 14 mm.
     measurements
-        Overrides of the subject's measurements, keyed by
-        :data:`gaitscope.data.SUBJECT_PARAMETERS`, metres; the rest come from the
-        trial's ``subject.parameters``.
+        Subject measurements given for this analysis (keys of
+        :data:`gaitscope.data.SUBJECT_PARAMETERS`, metres); they come before the
+        trials' ``subject.parameters`` (:mod:`gaitscope.kinematics.measurements`).
     foot_offsets_rad
         ``{"l": (plantar_flexion, rotation), "r": ...}`` static foot offsets in radians
         (Vicon's ``StaticPlantFlex`` / ``StaticRotOff``), used when :meth:`calibrate`
         has not been called; default zero.
     hip_centres_pelvis_m
-        Known hip centres instead of the Davis regression (e.g. functional ones), shape
+        Known hip centres instead of ``hip_centre`` (e.g. functional ones), shape
         ``(2, 3)`` for (left, right), metres, in the pelvis frame (origin mid-ASIS, X
         anterior, Y left, Z up).
+    hip_centre
+        ``"davis"`` (Plug-in Gait: Davis et al. 1991, needs leg length),
+        ``"harrington"`` (Harrington et al. 2007 from the pelvis's width and depth,
+        measured on the markers: no subject measurement) or ``"markers"`` (the trial's
+        own ``hip_l`` / ``hip_r`` points, their mean position in the pelvis frame).
+    progression
+        ``"walk"`` (the walk's own heading) or ``"lab"`` (the lab axis along the walk,
+        as Vicon Nexus and pyCGM2 read it), see :mod:`gaitscope.kinematics.progression`.
+    lab_axis_tolerance_deg
+        With ``progression="walk"``: a heading this close to a lab axis is that axis.
 
     Attributes
     ----------
     measurements_
         The measurements used, metres (after :meth:`calibrate`).
+    measurement_sources_
+        The same, each a :class:`~gaitscope.kinematics.measurements.Measurement` with
+        its source (after :meth:`calibrate`).
     plantar_flexion_offset_rad_, rotation_offset_rad_
         Static foot offsets per side ``{"l": ..., "r": ...}``, radians (after
         :meth:`calibrate`; Vicon's sign: positive plantar flexion offset when the
         ankle-centre→TOE line points below the heel→toe line).
+    progression_
+        The :class:`~gaitscope.kinematics.progression.Progression` of the last walk
+        :meth:`angles` measured.
 
     Examples
     --------
@@ -108,89 +126,93 @@ class PlugInGait:
     >>> model.angles(walk)["knee_flexion_l"]  # doctest: +SKIP
     """
 
-    def __init__(self, *, flat_foot: bool = False, marker_diameter_m: float = 0.014,
+    def __init__(self, *, flat_foot: bool = False, marker_diameter_m: float | None = None,
                  measurements: Mapping[str, float] | None = None,
                  foot_offsets_rad: Mapping[str, tuple[float, float]] | None = None,
-                 hip_centres_pelvis_m: np.ndarray | None = None) -> None:
+                 hip_centres_pelvis_m: np.ndarray | None = None, hip_centre: str = "davis",
+                 progression: str = "walk", lab_axis_tolerance_deg: float = 3.0) -> None:
         self.flat_foot = flat_foot
         self.marker_diameter_m = marker_diameter_m
         self.measurements = measurements
         self.foot_offsets_rad = foot_offsets_rad
         self.hip_centres_pelvis_m = hip_centres_pelvis_m
+        self.hip_centre = hip_centre
+        self.progression = progression
+        self.lab_axis_tolerance_deg = lab_axis_tolerance_deg
 
     # -- measurements ----------------------------------------------------------------
-    def _measurements(self, trial: Trial) -> dict[str, float]:
-        if hasattr(self, "measurements_"):
-            return dict(self.measurements_)
-        source = str(trial.meta.get("source", "Trial"))
-        given = dict(trial.subject.parameters) if trial.subject is not None else {}
-        for key, value in dict(self.measurements or {}).items():
-            if key not in SUBJECT_PARAMETERS:
-                raise InvalidInput(f"unknown measurement; known: {', '.join(SUBJECT_PARAMETERS)}",
-                                   source="PlugInGait", field=f"measurements[{key}]")
-            try:
-                given[key] = float(value)
-            except (TypeError, ValueError):
-                raise InvalidInput(f"expected a number in metres, got {value!r}",
-                                   source="PlugInGait", field=f"measurements[{key}]") from None
-        m = {k: float(v) for k, v in given.items() if np.isfinite(v) and v > 0}
-        for base in ("leg_length", "knee_width", "ankle_width"):
-            left, right = f"{base}_l_m", f"{base}_r_m"
-            if left not in m and right not in m:
-                raise InvalidInput("subject measurement is missing (give it in "
-                                   "subject.parameters or PlugInGait(measurements=...))",
-                                   source=source, field=left)
-            m.setdefault(left, m.get(right, np.nan))
-            m.setdefault(right, m[left])
-        if "inter_asis_m" not in m:
-            d = np.linalg.norm(_marker(trial.motion, "LASI", source)
-                               - _marker(trial.motion, "RASI", source), axis=1)
-            m["inter_asis_m"] = float(np.nanmean(d))
-        for s in _SIDES:  # Plug-in Gait's regression of the ASIS–trochanter distance
-            m.setdefault(f"asis_trochanter_{s}_m", 0.1288 * m[f"leg_length_{s}_m"] - 0.04856)
+    def _gather(self, trial: Trial, walk: Trial | None = None) -> dict[str, Measurement]:
+        """Measurements with their sources: given, ``trial``'s (the static when ``walk``
+        is given, else the walk), ``walk``'s, then derived on ``trial``'s markers."""
+        src = str(trial.meta.get("source", "Trial"))
+        given = dict(self.measurements or {})
+        if self.marker_diameter_m is not None:
+            d = self.marker_diameter_m
+            if not (np.isfinite(d) and d >= 0):
+                raise InvalidInput(f"must be finite and >= 0, got {d!r}", source="PlugInGait",
+                                   field="marker_diameter_m")
+        pairs = [("static", trial), ("walk", walk)] if walk is not None else [("walk", trial)]
+        known = subject_measurements(given, pairs)
+        mo = trial.motion
+        m = completed(known, inter_asis=lambda: (
+            pm.mean_distance(pm.marker(mo, "LASI", src), pm.marker(mo, "RASI", src)), src))
+        if self.marker_diameter_m is not None:
+            m["marker_diameter_m"] = Measurement(float(self.marker_diameter_m), "given")
+        elif "marker_diameter_m" not in m:
+            m["marker_diameter_m"] = Measurement(_VICON_MARKER_DIAMETER_M, "default")
+        if self.hip_centre == "harrington" and self.hip_centres_pelvis_m is None:
+            origin, pelvis, back = pm.pelvis(mo, src)
+            depth = np.einsum("fi,fi->f", origin - back, pelvis[:, :, 0])
+            depth = depth[np.isfinite(depth)]
+            if depth.size:
+                m["pelvis_depth_m"] = Measurement(float(np.mean(depth)), "markers", src)
         return m
 
+    def _measurements(self, trial: Trial) -> dict[str, Measurement]:
+        if hasattr(self, "measurement_sources_"):
+            return dict(self.measurement_sources_)
+        return self._gather(trial)
+
+    def measurements_for(self, walk: Trial) -> dict[str, Measurement]:
+        """The measurements :meth:`angles` uses for ``walk``, each with its source: the
+        calibrated ones after :meth:`calibrate`, else the given and the walk's own."""
+        return self._measurements(walk)
+
     # -- segments ----------------------------------------------------------------------
-    def _segments(self, trial: Trial, m: Mapping[str, float]) -> dict[str, np.ndarray]:
-        """Joint centres ``(frames, 3)`` and segment frames ``(frames, 3, 3)`` of a trial."""
-        mo = trial.motion
-        src = str(trial.meta.get("source", "Trial"))
-        if not (np.isfinite(self.marker_diameter_m) and self.marker_diameter_m >= 0):
-            raise InvalidInput(f"must be finite and >= 0, got {self.marker_diameter_m!r}",
-                               source="PlugInGait", field="marker_diameter_m")
-        r_marker = self.marker_diameter_m / 2.0
-        lasi, rasi = _marker(mo, "LASI", src), _marker(mo, "RASI", src)
-        if "SACR" in mo.names or "sacrum" in mo.names:
-            sacr = _marker(mo, "SACR", src)
-        else:
-            sacr = (_marker(mo, "LPSI", src) + _marker(mo, "RPSI", src)) / 2.0
-        origin = (lasi + rasi) / 2.0
-        y = geo.unit(lasi - rasi)
-        x = geo.unit((origin - sacr) - np.sum((origin - sacr) * y, axis=1, keepdims=True) * y)
-        pelvis = np.stack([x, y, np.cross(x, y)], axis=-1)
-        out = {"pelvis": pelvis, "pelvis_origin": origin}
+    def _hips(self, mo: Motion, origin: np.ndarray, pelvis: np.ndarray,
+              m: Mapping[str, Measurement], src: str) -> np.ndarray:
+        """Hip centres ``(2, 3)`` in the pelvis frame (left, right), metres."""
         if self.hip_centres_pelvis_m is not None:
             hips = np.asarray(self.hip_centres_pelvis_m, dtype=float)
             if hips.shape != (2, 3) or not np.isfinite(hips).all():
                 raise InvalidInput(f"expected finite (2, 3) metres, got shape {hips.shape}",
                                    source="PlugInGait", field="hip_centres_pelvis_m")
-        else:
-            leg = (m["leg_length_l_m"] + m["leg_length_r_m"]) / 2.0
-            hips = geo.davis_hip_centres(leg, m["inter_asis_m"],
-                                         (m["asis_trochanter_l_m"], m["asis_trochanter_r_m"]),
-                                         r_marker)
+            return hips
+        if hasattr(self, "hip_centres_pelvis_m_"):
+            return self.hip_centres_pelvis_m_
+        return pm.hip_centres(self.hip_centre, mo, origin, pelvis, m, src)
+
+    def _segments(self, trial: Trial, m: Mapping[str, Measurement]) -> dict[str, np.ndarray]:
+        """Joint centres ``(frames, 3)`` and segment frames ``(frames, 3, 3)`` of a trial."""
+        mo = trial.motion
+        src = str(trial.meta.get("source", "Trial"))
+        r_marker = m["marker_diameter_m"].value_m / 2.0
+        origin, pelvis, _ = pm.pelvis(mo, src)
+        out = {"pelvis": pelvis, "pelvis_origin": origin}
+        hips = self._hips(mo, origin, pelvis, m, src)
+
         for i, s in enumerate(_SIDES):
             S = s.upper()
             side = 1.0 if s == "l" else -1.0  # Y points left: lateral for l, medial for r
             hip = origin + np.einsum("fij,j->fi", pelvis, hips[i])
-            kne, ank = _marker(mo, f"{S}KNE", src), _marker(mo, f"{S}ANK", src)
-            knee = geo.chord_centre(hip, _marker(mo, f"{S}THI", src), kne,
-                                    m[f"knee_width_{s}_m"] / 2.0 + r_marker)
-            ankle = geo.chord_centre(knee, _marker(mo, f"{S}TIB", src), ank,
-                                     m[f"ankle_width_{s}_m"] / 2.0 + r_marker)
+            kne, ank = pm.marker(mo, f"{S}KNE", src), pm.marker(mo, f"{S}ANK", src)
+            knee = pm.joint_centre(mo, hip, kne, f"{S}KNM", f"{S}THI", m,
+                                   f"knee_width_{s}_m", r_marker, src)
+            ankle = pm.joint_centre(mo, knee, ank, f"{S}MED", f"{S}TIB", m,
+                                    f"ankle_width_{s}_m", r_marker, src)
             thigh = geo.frame_from_yz(side * (kne - knee), hip - knee)
             tibia = geo.frame_from_yz(side * (ank - ankle), knee - ankle)
-            toe = _marker(mo, f"{S}TOE", src)
+            toe = pm.marker(mo, f"{S}TOE", src)
             foot_unc = geo.frame_from_xz(toe - ankle, np.cross(toe - ankle, tibia[:, :, 1]))
             out.update({f"hip_{s}": hip, f"knee_{s}": knee, f"ankle_{s}": ankle,
                         f"thigh_{s}": thigh, f"tibia_{s}": tibia, f"foot_unc_{s}": foot_unc,
@@ -198,19 +220,22 @@ class PlugInGait:
         return out
 
     # -- public API --------------------------------------------------------------------
-    def calibrate(self, static: Trial) -> PlugInGait:
+    def calibrate(self, static: Trial, *, walk: Trial | None = None) -> PlugInGait:
         """Measure the static offsets (and missing measurements) on a static trial.
 
         Parameters
         ----------
         static
             Standing trial with the PiG lower-body markers, ``motion`` in metres.
+        walk
+            A walking trial of the same session: its subject measurements stand in for
+            those the static lacks (Vicon writes both; some exports zero the static's).
 
         Returns
         -------
         PlugInGait
-            ``self``, with ``measurements_``, ``plantar_flexion_offset_rad_`` and
-            ``rotation_offset_rad_`` set.
+            ``self``, with ``measurements_``, ``measurement_sources_``,
+            ``plantar_flexion_offset_rad_`` and ``rotation_offset_rad_`` set.
 
         Raises
         ------
@@ -221,19 +246,20 @@ class PlugInGait:
 
         Notes
         -----
-        The measurements are taken from ``static.subject.parameters`` and the
-        ``measurements`` overrides, as PiG takes them from the static session; a missing
-        inter-ASIS distance is measured between the ASIS markers. They are then used for
-        every walk, whatever the walk's own ``subject.parameters`` say.
+        The measurements are taken as PiG takes them from the static session
+        (:mod:`gaitscope.kinematics.measurements`: given, the static's, the walk's); a
+        missing inter-ASIS distance (and, for Harrington hips, the pelvis depth) is
+        measured on the static's markers.  They are then used for every walk.
         """
-        for attr in ("measurements_", "plantar_flexion_offset_rad_", "rotation_offset_rad_"):
+        for attr in ("measurements_", "measurement_sources_", "plantar_flexion_offset_rad_",
+                     "rotation_offset_rad_", "hip_centres_pelvis_m_"):
             self.__dict__.pop(attr, None)
-        m = self._measurements(static)
+        m = self._gather(static, walk)
         seg = self._segments(static, m)
         plantar, rotation = {}, {}
         src = str(static.meta.get("source", "Trial"))
         for s in _SIDES:
-            heel, toe = _marker(static.motion, f"{s.upper()}HEE", src).copy(), seg[f"toe_{s}"]
+            heel, toe = pm.marker(static.motion, f"{s.upper()}HEE", src).copy(), seg[f"toe_{s}"]
             if self.flat_foot:
                 heel[:, 2] = toe[:, 2]
             tib_y = seg[f"tibia_{s}"][:, :, 1]
@@ -245,7 +271,11 @@ class PlugInGait:
                                        "pelvis marker: cannot measure the foot offsets")
             plantar[s] = float(-np.mean(abc[seen, 0]))
             rotation[s] = float(np.mean(abc[seen, 2])) * (-1.0 if s == "l" else 1.0)
-        self.measurements_ = m
+        if self.hip_centre == "markers" and self.hip_centres_pelvis_m is None:
+            origin, pelvis = seg["pelvis_origin"], seg["pelvis"]
+            self.hip_centres_pelvis_m_ = self._hips(static.motion, origin, pelvis, m, src)
+        self.measurements_ = {k: v.value_m for k, v in m.items()}
+        self.measurement_sources_ = m
         self.plantar_flexion_offset_rad_ = plantar
         self.rotation_offset_rad_ = rotation
         return self
@@ -275,34 +305,22 @@ class PlugInGait:
                       frame=walk.motion.frame, t0_s=walk.motion.t0_s)
 
     def progression_frame(self, walk: Trial) -> np.ndarray:
-        """The progression frame, shape ``(3, 3)`` (columns X, Y, Z in lab coordinates).
-
-        X is the lab's horizontal axis (±X or ±Y) along which the mid-ASIS moved most
-        between its first and last seen frames; when it moved less than 0.5 m (a static
-        trial), the axis closest to the mean pelvis X axis. Z is lab Z (up).
+        """The direction of progression's frame, shape ``(3, 3)`` (columns X, Y, Z in
+        lab coordinates): :func:`gaitscope.kinematics.progression.progression_frame` of
+        the mid-ASIS path, with the pelvis's X axis for a trial that does not travel.
 
         Raises
         ------
         InvalidInput
             No frame has all the pelvis markers.
         """
-        return self._progression(self._segments(walk, self._measurements(walk)), walk)
+        return self._progression(self._segments(walk, self._measurements(walk)), walk).frame
 
-    @staticmethod
-    def _progression(seg: Mapping[str, np.ndarray], walk: Trial) -> np.ndarray:
-        origin = seg["pelvis_origin"]
-        ok = np.flatnonzero(np.isfinite(seg["pelvis"]).all(axis=(1, 2)))
-        if ok.size == 0:
-            raise InvalidInput("no frame with all the pelvis markers", field="LASI",
-                               source=str(walk.meta.get("source", "Trial")))
-        d = origin[ok[-1]] - origin[ok[0]]
-        if np.hypot(d[0], d[1]) < _DISPLACEMENT_FOR_PROGRESSION_M:
-            d = np.mean(seg["pelvis"][ok, :, 0], axis=0)
-        axis = int(np.argmax(np.abs(d[:2])))
-        x = np.zeros(3)
-        x[axis] = np.sign(d[axis])
-        z = np.array([0.0, 0.0, 1.0])
-        return np.stack([x, np.cross(z, x), z], axis=-1)
+    def _progression(self, seg: Mapping[str, np.ndarray], walk: Trial) -> Progression:
+        return progression_frame(seg["pelvis_origin"], seg["pelvis"][:, :, 0],
+                                 mode=self.progression,
+                                 lab_axis_tolerance_deg=self.lab_axis_tolerance_deg,
+                                 source=str(walk.meta.get("source", "Trial")))
 
     def angles(self, walk: Trial) -> Angles:
         """Pelvis, hip, knee, ankle and foot-progression angles, as Plug-in Gait reports them.
@@ -320,7 +338,8 @@ class PlugInGait:
             (``knee_flexion_l`` …), on the trial's clock; each column is unwrapped over
             time (no 360° jumps), as Plug-in Gait reports them, so segment-to-lab angles
             of a turning walk may leave ±180°. Foot tilt is the foot's rotation about the
-            progression Y axis minus 90°, as Plug-in Gait reports it.
+            progression Y axis minus 90°, as Plug-in Gait reports it.  The direction of
+            progression used is kept in :attr:`progression_`.
 
         Raises
         ------
@@ -329,7 +348,8 @@ class PlugInGait:
         """
         seg = self._segments(walk, self._measurements(walk))
         n = walk.motion.n_frames
-        prog = np.broadcast_to(self._progression(seg, walk), (n, 3, 3))
+        self.progression_ = self._progression(seg, walk)
+        prog = np.broadcast_to(self.progression_.frame, (n, 3, 3))
         cols, names = [], []
         for s in _SIDES:
             plantar, rotation = self._foot_offsets(s)
