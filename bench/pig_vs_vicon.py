@@ -11,8 +11,15 @@ none and match 16 mm (their knee and ankle centres are 1 mm more medial with 14 
 gaitalytics matches the 14 mm default.  PiG_Motion-FlatFoot-One's ~0.11 deg on the
 frontal plane of hip and knee goes away with an inter-ASIS distance of 228.7 mm instead
 of the 227.04 mm stored (Vicon seems to have processed it with another value).  The
-last line of each pair is the worst component with the default 14 mm, for scale.  Runs
-in a few seconds.
+last line of each pair is the worst component with the default 14 mm, for scale.
+
+Vicon reads pelvis and foot progression along the lab axis nearest the walk; gaitscope
+reads them in the walk's own heading, which is that lab axis when the heading lies
+within 3° of it (kinematics.progression).  The comparison runs in Vicon's convention
+(``progression="lab"``); each pair also prints its worst component with gaitscope's
+default: the same on the four straight walks (within 0.6° of a lab axis), different by
+design on HC002D25, a turning walk whose heading is 37° off the axis Vicon read it
+along.  Runs in a few seconds.
 
     .venv/bin/python bench/pig_vs_vicon.py
 """
@@ -70,14 +77,16 @@ def main() -> None:
         stored = stored_foot_offsets(C3D / walk_name)
         kw = dict(flat_foot=True, measurements=dict(walk.subject.parameters),
                   foot_offsets_rad=stored)
-        model = PlugInGait(marker_diameter_m=diameter_m, **kw)
-        default = PlugInGait(**kw)
+        model = PlugInGait(marker_diameter_m=diameter_m, progression="lab", **kw)
+        default = PlugInGait(marker_diameter_m=0.014, progression="lab", **kw)
+        heading = PlugInGait(marker_diameter_m=diameter_m, **kw)
         print(f"\n{walk_name}  (static: {static_name or 'none, stored offsets'}; "
               f"markers {diameter_m * 1e3:.0f} mm)")
         if static_name is not None:
             static = read_c3d(C3D / static_name)
             model.calibrate(static)
             default.calibrate(static)
+            heading.calibrate(static)
             for s in "lr":
                 plantar = model.plantar_flexion_offset_rad_[s]
                 rotation = model.rotation_offset_rad_[s]
@@ -91,6 +100,9 @@ def main() -> None:
         worst.append(np.nanmax(table))
         print(f"  worst {np.nanmax(table):.3f} deg; with 14 mm markers "
               f"{np.nanmax(rmse_table(default, walk)):.3f} deg")
+        own = rmse_table(heading, walk)
+        print(f"  in the walk's own heading (default; {heading.progression_.method}, "
+              f"{heading.progression_.heading_deg:.1f}°): worst {np.nanmax(own):.3f} deg")
     print(f"\nworst component over all pairs: {max(worst):.3f} deg "
           f"(goal < 0.25); {time.perf_counter() - t_start:.1f} s")
 

@@ -70,9 +70,20 @@ def test_opencap_trc_is_turned_z_up_and_renamed():
     # pelvis about 1 m above the heels, and the heels on the floor's level
     assert 0.8 < np.nanmean(m["mid_hip"][:, 2] - m["heel_l"][:, 2]) < 1.2
     result = analyze_trial(raw)
-    assert result.model == "joint-centres"
+    # OpenCap's augmented markers fit its marker set: medial knee and ankle markers and
+    # its own hip centres give the Plug-in-Gait model (no subject measurement needed)
+    assert result.model == "plug-in-gait (medial knee and ankle markers, the file's hip " \
+                           "centres)"
+    assert result.marker_set["key"] == "opencap"
     assert 1.2 < result.parameters.speed_m_s < 1.8          # 5.5 m in 3.7 s
     assert 0.05 < result.parameters.per_side["L"]["step_width_m"][0] < 0.2
+    # knee flexion against OpenCap's own inverse kinematics of this trial (walk.mot,
+    # OpenSim knee angle, flexion positive): measured RMSE 5.9° (R), 3.8° (L)
+    ik = io.read(shared_file("opencap", "walk.mot"))
+    for s in "lr":
+        ours, theirs = result.trial.angles[f"knee_flexion_{s}"], ik[f"knee_angle_{s}"]
+        assert np.sqrt(np.nanmean((ours - theirs) ** 2)) < 7.0
+        assert np.corrcoef(ours, theirs)[0, 1] > 0.97
 
 
 def test_gap_filling_is_counted_and_reported(tmp_path):

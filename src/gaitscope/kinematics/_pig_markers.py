@@ -71,8 +71,8 @@ def mean_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def joint_centre(mo: Motion, proximal: np.ndarray, lateral: np.ndarray, medial: str,
-                 wand: str, m: Mapping[str, Measurement], width: str, r_marker: float,
-                 src: str) -> np.ndarray:
+                 wand: str, m: Mapping[str, Measurement], width: str, src: str
+                 ) -> np.ndarray:
     """A knee or ankle centre ``(frames, 3)``: the mid-point of the lateral and medial
     markers where the medial (label ``medial``) is seen, else Plug-in Gait's chord
     function on the ``wand`` marker with half the joint ``width`` plus the marker radius."""
@@ -83,7 +83,7 @@ def joint_centre(mo: Motion, proximal: np.ndarray, lateral: np.ndarray, medial: 
     if width not in m:
         raise missing_measurement(width, src)
     chord = geo.chord_centre(proximal, marker(mo, wand, src), lateral,
-                             m[width].value_m / 2.0 + r_marker)
+                             m[width].value_m / 2.0 + m["marker_diameter_m"].value_m / 2.0)
     return chord if seen is None else np.where(seen, (lateral + med) / 2.0, chord)
 
 

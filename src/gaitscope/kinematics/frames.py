@@ -448,13 +448,15 @@ def z_up(motion: Motion) -> Motion:
     """``motion`` turned so that up is +z (gaitscope's lab frame), if it is not already.
 
     OpenSim and OpenCap files put up along +y.  Up is taken as the axis along which the
-    hips (or pelvis markers) lie furthest from the feet, on average; its sign from the
-    same vector.  A motion without such points, or without a frame that shows both, is
-    returned as it is.
+    hips (or the ASIS markers, canonical or Plug-in Gait names) lie furthest from the
+    feet, on average; its sign from the same vector.  A motion without such points, or
+    without a frame that shows both, is returned as it is.
     """
     m = motion
-    high = [n for n in ("mid_hip", "hip_l", "hip_r", "neck") if n in m]
-    low = [n for n in ("heel_l", "heel_r", "ankle_l", "ankle_r", "toe_l", "toe_r") if n in m]
+    high = [n for n in ("mid_hip", "hip_l", "hip_r", "neck", "asis_l", "asis_r", "LASI",
+                        "RASI") if n in m]
+    low = [n for n in ("heel_l", "heel_r", "ankle_l", "ankle_r", "toe_l", "toe_r", "LHEE",
+                       "RHEE", "LTOE", "RTOE") if n in m]
     if not high or not low:
         return m
     hi = m.positions[:, [m.index(n) for n in high]].reshape(-1, 3)

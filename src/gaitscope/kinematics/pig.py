@@ -71,6 +71,18 @@ _SIGNS = {
 _VICON_MARKER_DIAMETER_M = 0.014   # Vicon's default, used when no source gives one
 
 
+class _Used(dict):
+    """A dict of measurements that remembers which keys were asked for."""
+
+    def __init__(self, *args: object) -> None:
+        super().__init__(*args)
+        self.used: set[str] = set()
+
+    def __getitem__(self, key: str) -> Measurement:
+        self.used.add(key)
+        return super().__getitem__(key)
+
+
 class PlugInGait:
     """Plug-in-Gait-style lower-body model.
 
@@ -174,9 +186,13 @@ class PlugInGait:
         return self._gather(trial)
 
     def measurements_for(self, walk: Trial) -> dict[str, Measurement]:
-        """The measurements :meth:`angles` uses for ``walk``, each with its source: the
-        calibrated ones after :meth:`calibrate`, else the given and the walk's own."""
-        return self._measurements(walk)
+        """The measurements :meth:`angles` uses for ``walk``, each with its source (the
+        calibrated ones after :meth:`calibrate`, else the given and the walk's own):
+        only those its joint centres need (none for a knee between medial and lateral
+        markers, for instance)."""
+        m = _Used(self._measurements(walk))
+        self._segments(walk, m)
+        return {k: v for k, v in m.items() if k in m.used}
 
     # -- segments ----------------------------------------------------------------------
     def _hips(self, mo: Motion, origin: np.ndarray, pelvis: np.ndarray,
@@ -196,7 +212,6 @@ class PlugInGait:
         """Joint centres ``(frames, 3)`` and segment frames ``(frames, 3, 3)`` of a trial."""
         mo = trial.motion
         src = str(trial.meta.get("source", "Trial"))
-        r_marker = m["marker_diameter_m"].value_m / 2.0
         origin, pelvis, _ = pm.pelvis(mo, src)
         out = {"pelvis": pelvis, "pelvis_origin": origin}
         hips = self._hips(mo, origin, pelvis, m, src)
@@ -207,9 +222,9 @@ class PlugInGait:
             hip = origin + np.einsum("fij,j->fi", pelvis, hips[i])
             kne, ank = pm.marker(mo, f"{S}KNE", src), pm.marker(mo, f"{S}ANK", src)
             knee = pm.joint_centre(mo, hip, kne, f"{S}KNM", f"{S}THI", m,
-                                   f"knee_width_{s}_m", r_marker, src)
+                                   f"knee_width_{s}_m", src)
             ankle = pm.joint_centre(mo, knee, ank, f"{S}MED", f"{S}TIB", m,
-                                    f"ankle_width_{s}_m", r_marker, src)
+                                    f"ankle_width_{s}_m", src)
             thigh = geo.frame_from_yz(side * (kne - knee), hip - knee)
             tibia = geo.frame_from_yz(side * (ank - ankle), knee - ankle)
             toe = pm.marker(mo, f"{S}TOE", src)

@@ -1,13 +1,17 @@
 """The analysis of a 3D trial: one walk in, the numbers a gait lab reports out.
 
-Steps (:func:`analyze_trial`): canonical joint names and z up for joint-centre trials;
-optional gap filling and low-pass of the trajectories; joint angles — a
-Plug-in-Gait-style model when the PiG lower-body markers are there (calibrated on the
-static trial when one is given), otherwise clinical sagittal angles from joint centres
-(both hips seen) or of the one leg a side camera sees; heel strikes and toe offs (Zeni
-et al. 2008, refined), compared with the file's own when it has them; gait cycles
-normalised to 0–100 %; spatiotemporal parameters, bone lengths, and the Gait Profile
-Score against the normal band.
+Steps (:func:`analyze_trial`): the marker set that fits (Plug-in Gait's, or another
+lab's: :mod:`gaitscope.kinematics.markersets`; markers the walk lacks rebuilt from the
+static trial), else canonical joint names; z up; optional gap filling and low-pass of
+the trajectories; joint angles — a Plug-in-Gait-style model when a marker set gives
+what it needs (calibrated on the static trial when one is given, each subject
+measurement from the first of ``--measure``, the static, the walk), otherwise clinical
+sagittal angles from joint centres (both hips seen) or of the one leg a side camera
+sees; pelvis and foot progression in the walk's own direction of progression; heel
+strikes and toe offs (Zeni et al. 2008, refined) or the file's own, or both (the file's
+kept, the detected compared with them); gait cycles normalised to 0–100 %;
+spatiotemporal parameters, bone lengths, and the Gait Profile Score against the normal
+band.
 
 Its result folder (:func:`write_analysis`) holds the angles (CSV, MOT), a C3D that keeps
 the markers and puts the events in its EVENT group and the angles as
@@ -35,12 +39,10 @@ from gaitscope.gait.events import ZeniEvents, match_events, with_foot_stand_ins
 from gaitscope.gait.normative import GPS_VARIABLES, gait_profile_score
 from gaitscope.gait.parameters import SpatioTemporal, bone_lengths, spatiotemporal
 from gaitscope.kinematics.frames import z_up
-from gaitscope.kinematics.pig import PlugInGait, has_pig_markers
-from gaitscope.kinematics.sagittal import (
-    clinical_sagittal_angles,
-    one_side_sagittal_angles,
-    sees_both_hips,
-)
+from gaitscope.kinematics.markersets import MarkerSet, read_marker_set
+from gaitscope.kinematics.models import lower_body_angles, prepare_markers
+from gaitscope.kinematics.pig import PlugInGait
+from gaitscope.kinematics.progression import PROGRESSION_MODES
 from gaitscope.naming import subject_of
 from gaitscope.pipelines.setup import (
     Input,
@@ -59,6 +61,8 @@ __all__ = ["Analysis", "analyze_trial", "write_analysis", "analysis_row", "analy
            "measurements_from", "SETUP"]
 
 _SOURCE = "analyze"
+EVENT_SOURCES = ("detect", "file", "both")
+"""Where the analysis takes the gait events from (``analyze_trial(events=…)``)."""
 _METRICS = ("stride_length_m", "step_length_m", "stride_time_s", "stance_pct",
             "double_support_pct", "step_width_m")
 """Per-side parameters of the summary table and the cohort row."""
@@ -73,7 +77,9 @@ class Analysis:
     trial
         The input trial with the computed ``angles`` and detected ``events``.
     model
-        ``"plug-in-gait"``, ``"joint-centres"`` or ``"one-side-sagittal"``.
+        ``"plug-in-gait"`` (with what differs from Vicon's in brackets: medial markers,
+        rebuilt from the static, Harrington or the file's hip centres),
+        ``"joint-centres"`` or ``"one-side-sagittal"``.
     cycles
         Side → ``(cycles (n, 101, angles), names)``.
     parameters
@@ -87,6 +93,17 @@ class Analysis:
         events against them, and counts missed and false.
     gaps_filled
         Point → frames filled by the gap filling; empty without it.
+    marker_set
+        The marker set the Plug-in-Gait model read (key, name, labels taken, markers
+        rebuilt from the static); empty for joint-centre models.
+    measurements
+        Each subject measurement the model used: value (m), source and file
+        (:meth:`~gaitscope.kinematics.measurements.Measurement.as_dict`).
+    progression
+        The direction of progression (:meth:`~gaitscope.kinematics.progression.
+        Progression.as_dict`); empty for joint-centre models.
+    events_used
+        ``"file"`` (the file's own events) or ``"detected"``.
     """
 
     trial: Trial
@@ -97,6 +114,10 @@ class Analysis:
     gps: dict[str, tuple[float, dict[str, float]]] = field(default_factory=dict)
     event_check: dict[str, float] = field(default_factory=dict)
     gaps_filled: dict[str, int] = field(default_factory=dict)
+    marker_set: dict[str, Any] = field(default_factory=dict)
+    measurements: dict[str, dict[str, Any]] = field(default_factory=dict)
+    progression: dict[str, Any] = field(default_factory=dict)
+    events_used: str = ""
 
 
 # -- the analysis ------------------------------------------------------------------------
@@ -111,25 +132,6 @@ def _joint_centres(trial: Trial) -> tuple[Trial, bool]:
     return trial.replace(motion=m), stand_in
 
 
-def _joint_angles(trial: Trial, static: Trial | None, flat_foot: bool,
-                  marker_diameter_m: float | None, measurements: dict[str, float] | None
-                  ) -> tuple[Angles, str]:
-    """The angles of the model the trial's points allow, and its name."""
-    if has_pig_markers(trial):
-        source = static if static is not None else trial
-        diameter = marker_diameter_m
-        if diameter is None and source.subject is not None:
-            diameter = source.subject.parameters.get("marker_diameter_m")
-        model = PlugInGait(flat_foot=flat_foot, measurements=measurements or None,
-                           **({"marker_diameter_m": diameter} if diameter else {}))
-        if static is not None:
-            model.calibrate(static)
-        return model.angles(trial), "plug-in-gait"
-    if not sees_both_hips(trial.motion):      # one-sided cameras (seed 002): one leg seen
-        return one_side_sagittal_angles(trial.motion), "one-side-sagittal"
-    return clinical_sagittal_angles(trial.motion), "joint-centres"
-
-
 def _without_ankle(angles: Angles) -> Angles:
     """``angles`` with the ankle angle withheld (feet stood in by the ankles)."""
     deg = np.array(angles.deg)
@@ -139,9 +141,31 @@ def _without_ankle(angles: Angles) -> Angles:
     return Angles(deg, angles.names, angles.rate_hz, t0_s=angles.t0_s)
 
 
+def _has_events(events: Events | None) -> bool:
+    return events is not None and bool(len(events.select(kind="heel_strike")))
+
+
+def _events(trial: Trial, source: str) -> tuple[Events, str, dict[str, float]]:
+    """The events the analysis uses (``source``: :data:`EVENT_SOURCES`), where they came
+    from (``"file"`` or ``"detected"``), and the detected against the file's."""
+    if source not in EVENT_SOURCES:
+        raise InvalidInput(f"expected one of {', '.join(EVENT_SOURCES)}, got {source!r}",
+                           source=_SOURCE, field="events")
+    recorded = trial.events
+    if source != "detect" and not _has_events(recorded):
+        raise InvalidInput("the trial holds no foot strikes of its own; let gaitscope "
+                           "detect the events (--events detect)",
+                           source=str(trial.meta.get("source", _SOURCE)), field="events")
+    if source == "file":
+        return recorded, "file", {}
+    detected = ZeniEvents().detect(trial).events_
+    check = _event_check(detected, recorded, trial)
+    return (detected, "detected", check) if source == "detect" else (recorded, "file", check)
+
+
 def _event_check(detected: Events, recorded: Events | None, trial: Trial) -> dict[str, float]:
     """Detected events against the file's own: median |Δ| (ms), missed and false."""
-    if recorded is None or not len(recorded.select(kind="heel_strike")):
+    if not _has_events(recorded):
         return {}
     m = trial.motion
     match = match_events(detected, recorded, start_s=m.t0_s, end_s=m.t0_s + m.duration_s)
@@ -173,8 +197,9 @@ def _cycles_and_gps(angles: Angles, events: Events, out: Analysis) -> None:
 
 def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool = False,
                   marker_diameter_m: float | None = None, cutoff_hz: float | None = None,
-                  detect_events: bool = True, measurements: dict[str, float] | None = None,
-                  fill_gaps_s: float | None = None) -> Analysis:
+                  events: str = "detect", measurements: dict[str, float] | None = None,
+                  fill_gaps_s: float | None = None, markers: MarkerSet | None = None,
+                  progression: str = "walk") -> Analysis:
     """Analyse one walking trial (module notes).
 
     Parameters
@@ -184,24 +209,40 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     static
         The subject's static calibration trial (Plug-in-Gait model only).
     flat_foot, marker_diameter_m
-        Plug-in-Gait options (the diameter defaults to the file's
+        Plug-in-Gait options (the diameter defaults to the static's, else the walk's
         ``PROCESSING:MarkerDiameter``, else 14 mm).
     cutoff_hz
         Low-pass the trajectories first (zero-lag 4th-order Butterworth); ``None``:
         use them as they are (Vicon exports are already filtered).
-    detect_events
-        Detect heel strikes and toe offs (Zeni 2008, refined); if false, use the
-        trial's own events.
+    events
+        ``"detect"``: detect heel strikes and toe offs (Zeni 2008, refined), compared
+        with the file's own when it has them; ``"file"``: the file's own events;
+        ``"both"``: the file's own kept, the detected ones compared with them.
     measurements
         Subject measurements (keys of :data:`gaitscope.data.SUBJECT_PARAMETERS`, metres)
-        overriding the file's ``PROCESSING`` values.
+        before the static's and the walk's ``PROCESSING`` values (zero there is none).
     fill_gaps_s
         Fill gaps of each trajectory up to this long (cubic spline,
         :func:`~gaitscope.filters.fill_gaps`) before filtering; the frames filled per
         point are reported (:attr:`Analysis.gaps_filled`).  ``None``: no filling.
+    markers
+        The lab's marker set (:func:`~gaitscope.kinematics.markersets.read_marker_set`);
+        ``None``: the built-in set that fits.
+    progression
+        ``"walk"``: pelvis and foot progression in the walk's own heading; ``"lab"``: in
+        the lab axis along the walk, as Vicon Nexus reads them
+        (:mod:`gaitscope.kinematics.progression`).
+
+    Raises
+    ------
+    InvalidInput
+        No marker set fits and the trial holds no joint centres (the message lists what
+        is missing), a measurement the model needs is missing, or ``events`` asks for
+        the file's events and it has none.
     """
     stand_in = False
-    if not has_pig_markers(trial):
+    trial, static, fit = prepare_markers(trial, static, markers)
+    if fit is None:
         trial, stand_in = _joint_centres(trial)
     filled: dict[str, int] = {}
     if fill_gaps_s:
@@ -211,20 +252,15 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
                                             gap.filled.any(axis=-1).sum(axis=0), strict=True)}
     if cutoff_hz:
         trial = trial.replace(motion=butterworth(trial.motion, cutoff_hz=cutoff_hz))
-    angles, model = _joint_angles(trial, static, flat_foot, marker_diameter_m, measurements)
+    angles, model, info = lower_body_angles(
+        trial, static, fit, flat_foot=flat_foot, marker_diameter_m=marker_diameter_m,
+        measurements=measurements, progression=progression)
     if stand_in:                                  # no foot points: no ankle angle
         angles = _without_ankle(angles)
-    recorded = trial.events
-    if detect_events:
-        events = ZeniEvents().detect(trial).events_
-    elif recorded is not None and len(recorded):
-        events = recorded
-    else:
-        raise InvalidInput("the trial holds no events; let gaitscope detect them",
-                           source=_SOURCE, field="events")
-    out = Analysis(trial.replace(angles=angles, events=events), model, gaps_filled=filled)
-    if detect_events:
-        out.event_check = _event_check(events, recorded, trial)
+    events, events_used, check = _events(trial, events)
+    out = Analysis(trial.replace(angles=angles, events=events), model, gaps_filled=filled,
+                   events_used=events_used, **info)
+    out.event_check = check
     _cycles_and_gps(angles, events, out)
     out.parameters = spatiotemporal(out.trial, events=events)
     if model == "joint-centres":
@@ -245,6 +281,10 @@ def _parameters_doc(result: Analysis) -> dict[str, Any]:
         "event_check": result.event_check,
         "n_cycles": {s: int(c.shape[0]) for s, (c, _) in result.cycles.items()},
         "gaps_filled": result.gaps_filled,
+        "marker_set": result.marker_set,
+        "measurements": result.measurements,
+        "progression": result.progression,
+        "events_used": result.events_used,
     }
 
 
@@ -368,12 +408,14 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> Analysis:
     if mm is not None and not 0 < mm < 100:
         raise InvalidInput(f"expected a marker diameter in millimetres (0–100), got {mm:g}",
                            source=_SOURCE, field="marker_diameter_mm")
+    markers = options["markers"]     # a twin's batch job gives its trials, not files
     return analyze_trial(data["trial"], data["static"], flat_foot=options["flat_foot"],
                          marker_diameter_m=None if mm is None else mm / 1000.0,
-                         cutoff_hz=options["cutoff_hz"],
-                         detect_events=options["detect_events"],
+                         cutoff_hz=options["cutoff_hz"], events=options["events"],
                          measurements=measurements_from(options["measure"]) or None,
-                         fill_gaps_s=options["fill_gaps_s"])
+                         fill_gaps_s=options["fill_gaps_s"],
+                         markers=read_marker_set(markers) if markers is not None else None,
+                         progression=options["progression"])
 
 
 def _write(result: Analysis, folder: ResultFolder, options: Mapping[str, Any]) -> None:
@@ -417,7 +459,7 @@ SETUP = Setup(
     help="Joint angles, gait events, cycles, spatiotemporal parameters and GPS of a trial.",
     inputs=(
         Input("trial", "The walking trial (.c3d or .trc).", required=True, argument=True),
-        Input("static", "Static calibration trial (.c3d)."),
+        Input("static", "Static calibration trial (.c3d or .trc)."),
     ),
     options=(
         Option("flat_foot", "Plug-in Gait flat-foot calibration.",
@@ -429,10 +471,17 @@ SETUP = Setup(
         Option("fill_gaps_s", "Fill trajectory gaps up to this long (s, cubic spline) "
                "first; the frames filled per point go into parameters.json and the report.",
                default_of(analyze_trial, "fill_gaps_s")),
-        Option("detect_events", "Detect heel strikes and toe offs (compared with the "
-               "file's own when it has them), or use the file's events.",
-               default_of(analyze_trial, "detect_events"), bool,
-               flag="--detect-events/--file-events"),
+        Option("events", "Gait events: detect them (compared with the file's own when it "
+               "has them), use the file's own, or both (the file's kept, the detected ones "
+               "compared with them in the report).", default_of(analyze_trial, "events"), str,
+               choices=EVENT_SOURCES),
+        Option("markers", "The lab's marker names for the Plug-in Gait model, a TOML map "
+               "(default: the built-in set that fits: Plug-in Gait, Helen Hayes, OpenSim, "
+               "OpenCap, Qualisys, IOR).", None, str, path=True),
+        Option("progression", "Read pelvis rotation and foot progression in the walk's own "
+               "direction (walk), or along the lab axis nearest it, as Vicon Nexus does "
+               "(lab).", default_of(analyze_trial, "progression"), str,
+               choices=PROGRESSION_MODES),
         MEASURE,
     ),
     output=Output(Path("analysis"), "Folder for the results."),
