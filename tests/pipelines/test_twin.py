@@ -55,7 +55,10 @@ def test_diagonal_rig_faces_the_walk():
 def test_cohort_files_are_named_and_hold_the_trials(tmp_path):
     files = write_cohort(tmp_path, 2, 1, seed=3, patterns=("normal", "pronation"))
     assert [f.name for f in files] == ["S01_normal_01.c3d", "S01_pronation_01.c3d",
-                                       "S02_normal_01.c3d", "S02_pronation_01.c3d"]
+                                       "S02_normal_01.c3d", "S02_pronation_01.c3d",
+                                       "S01_static_01.c3d", "S02_static_01.c3d"]
+    assert {f.parent.name for f in files[4:]} == {"static"}
+    assert io.read(files[4]).subject.id == "S01"          # the subject of S01_…
     first = next(iter(cohort(2, ("normal", "pronation"), 1, seed=3))).trial
     back = io.read(files[0])
     np.testing.assert_allclose(back.motion.positions, first.motion.positions, atol=1e-6)

@@ -117,7 +117,8 @@ def simulate(
             task = progress.add_task("simulating the cohort", total=total)
             write_cohort(out, subjects, repeats, seed=seed,
                          on_trial=lambda: progress.advance(task))
-        console.print(Text(f"wrote {total} trials (C3D: markers, true angles, events) to {out}"))
+        console.print(Text(f"wrote {total} trials (C3D: markers, true angles, events) and "
+                           f"each subject's static trial (in static/) to {out}"))
         return
     with console.status(f"rendering the {scene} scene…"):
         result, files = render(scene, out, seed=seed, pattern=pattern)

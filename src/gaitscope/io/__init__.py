@@ -110,12 +110,12 @@ def read(path: str | os.PathLike[str], **options: Any) -> Any:
 
 def read_trial(path: str | os.PathLike[str]) -> Any:
     """A :class:`~gaitscope.data.Trial` from a file of trajectories (C3D, TRC, CSV: a
-    bare :class:`~gaitscope.data.Motion` is wrapped)."""
+    bare :class:`~gaitscope.data.Motion` is wrapped, ``meta["source"]`` the file)."""
     obj = read(path)
     if isinstance(obj, Trial):
         return obj
     if isinstance(obj, Motion):
-        return Trial(obj)
+        return Trial(obj, meta={"source": os.fspath(path)})
     raise InvalidInput(f"holds a {type(obj).__name__}, not trajectories", source=path)
 
 

@@ -75,17 +75,26 @@ def write_cohort(out: str | os.PathLike[str], n_subjects: int = 16, repeats: int
                  seed: int = 0, patterns: Sequence[str] = PATTERNS,
                  on_trial: Callable[[], None] | None = None) -> list[Path]:
     """Seed 001's cohort as C3D files (markers, true angles, events) named
-    ``S01_normal_01.c3d`` … (:mod:`gaitscope.naming`); returns the files."""
+    ``S01_normal_01.c3d`` … (:mod:`gaitscope.naming`), and each subject's static trial
+    as ``static/S01_static_01.c3d`` (a lab records one per session: the Plug-in-Gait
+    model measures the feet's offsets on it; in a folder of its own, so that a folder
+    of walks stays one); returns the walks' files, then the statics'."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    files = []
+    files, statics = [], []
     for item in cohort(n_subjects, patterns, repeats, seed=seed):
-        name = trial_name(subject_id(item.subject), item.pattern, item.repeat)
+        sid = subject_id(item.subject)
+        name = trial_name(sid, item.pattern, item.repeat)
         io.write(out / f"{name}.c3d", item.trial)
         files.append(out / f"{name}.c3d")
+        static = out / "static" / f"{trial_name(sid, 'static', 0)}.c3d"
+        if item.body is not None and static not in statics:
+            static.parent.mkdir(exist_ok=True)
+            io.write(static, static_trial(item.body, rate_hz=item.trial.motion.rate_hz))
+            statics.append(static)
         if on_trial is not None:
             on_trial()
-    return files
+    return files + statics
 
 
 def cohort_walk(twin: Mapping[str, Any]) -> dict[str, Trial]:

@@ -26,11 +26,12 @@ import numpy as np
 from gaitscope.data import Events
 from gaitscope.errors import InvalidInput
 from gaitscope.gait.parameters import PARAMETERS
+from gaitscope.kinematics.measurements import words
 from gaitscope.results import ResultData
 
 __all__ = ["NORMAL_RANGES", "NORMAL_RANGES_SOURCE", "spatiotemporal_rows",
-           "quality_facts", "point_rows", "bone_rows", "segment_rows", "classify_trial",
-           "warnings_of", "fmt"]
+           "quality_facts", "model_facts", "point_rows", "bone_rows", "segment_rows",
+           "classify_trial", "warnings_of", "fmt"]
 
 NORMAL_RANGES: dict[str, tuple[float, float]] = {
     "speed_m_s": (1.0, 1.6),
@@ -145,10 +146,14 @@ def quality_facts(data: ResultData) -> list[tuple[str, str | None]]:
     a = data.analysis
     if a is not None:
         rows.append(("angle model", str(a.get("model"))))
+        rows += model_facts(a)
         n = a.get("n_cycles") or {}
         rows.append(("gait cycles", ", ".join(f"{s} {n[s]}" for s in sorted(n)) or None))
+        used = {"file": "the file's own", "detected": "detected by gaitscope"}
+        if a.get("events_used") in used:
+            rows.append(("gait events used", used[a["events_used"]]))
         for k, v in (a.get("event_check") or {}).items():
-            rows.append((f"events vs file: {k.replace('_', ' ')}", fmt(v, 1)))
+            rows.append((f"events detected vs file: {k.replace('_', ' ')}", fmt(v, 1)))
     if data.events is not None:
         _, s, k = data.events
         rows.append(("events", ", ".join(f"{kind.replace('_', ' ')} {side} "
@@ -199,6 +204,34 @@ def quality_facts(data: ResultData) -> list[tuple[str, str | None]]:
         steps = [st.get("side") for st in b.get("steps") or [] if isinstance(st, dict)]
         rows.append(("walkway steps", f"{len(steps)} (L {steps.count('L')}, "
                                       f"R {steps.count('R')})"))
+    return rows
+
+
+def model_facts(analysis: dict[str, Any]) -> list[tuple[str, str | None]]:
+    """(fact, value) rows of what the Plug-in-Gait model read: the marker set (and the
+    markers rebuilt from the static), the direction of progression, and each subject
+    measurement with where it came from (``parameters.json``'s ``marker_set``,
+    ``progression`` and ``measurements``)."""
+    rows: list[tuple[str, str | None]] = []
+    ms = analysis.get("marker_set")
+    if isinstance(ms, dict) and ms:
+        rebuilt = ms.get("rebuilt_from_static") or {}
+        rows.append(("marker set", str(ms.get("name")) + (
+            f" ({', '.join(sorted(rebuilt))} rebuilt from the static trial)"
+            if isinstance(rebuilt, dict) and rebuilt else "")))
+    pr = analysis.get("progression")
+    if isinstance(pr, dict) and pr:
+        heading = fmt(pr.get("heading_deg"), 1)
+        rows.append(("direction of progression", f"{pr.get('description')}"
+                     + (f", {heading}° from the lab's X axis" if heading else "")))
+    for key, m in (analysis.get("measurements") or {}).items():
+        if not isinstance(m, dict):
+            continue
+        mm = fmt(1000.0 * m["value_m"], 1) if isinstance(m.get("value_m"), int | float) \
+            else None
+        file = os.path.basename(str(m.get("file") or ""))
+        rows.append((words(str(key)), None if mm is None else
+                     f"{mm} mm: {m.get('description')}" + (f" ({file})" if file else "")))
     return rows
 
 
