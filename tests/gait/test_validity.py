@@ -120,7 +120,7 @@ def test_with_the_files_events_the_parameters_are_vicons(name):
     are the same)."""
     path = shared_file("c3d", *name.split("/"))
     vicon = _vicon_analysis(path)
-    a = analyze_trial(io.read_trial(path), detect_events=False)
+    a = analyze_trial(io.read_trial(path), events="file")
     assert a.withheld == {}
     p = a.parameters.as_dict()
 
