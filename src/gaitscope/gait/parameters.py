@@ -13,7 +13,7 @@ event, horizontal plane, walking direction ``u`` from
 - stance %: heel strike to toe off of ``s`` over the stride; swing % = 100 − stance;
   double support %: (initial: heel strike ``s`` → toe off ``o``; terminal: heel
   strike ``o`` → toe off ``s``) over the stride;
-- speed: the pelvis' horizontal travel over the strides divided by their duration
+- speed: the pelvis' horizontal travel between each stride's heel strikes over their time
   (per side: stride length / stride time); cadence: 120 / stride time (two steps a
   stride, as Vicon Nexus reports it), or 60 / step time where no whole stride is seen.
 
@@ -38,6 +38,7 @@ perfect symmetry.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -315,43 +316,31 @@ def _nothing(gait: GaitCheck) -> SpatioTemporal:
 
 def _pelvis_speed(pelvis: np.ndarray, gait: GaitCheck, t0: float, rate: float) -> float:
     """The pelvis' mean horizontal speed over the accepted strides (else steps), NaN
-    without either.
+    without either: its travel between each stride's heel strikes over their time.
 
-    The velocity is averaged over a centred window of one stride (the median accepted
-    stride time, else two steps) before its magnitude is taken, so that the pelvis'
-    side-to-side sway cancels while a turn is followed.  Unlike stride length over
-    stride time it barely depends on where the events fall: a heel strike placed a
-    frame late shortens the stride but not the pelvis' speed.
+    Heel strike to heel strike of one foot the pelvis is at the same phase of its
+    side-to-side sway, so the chord is the distance walked; and it barely depends on
+    where the events fall: a heel strike placed a frame late lengthens the time and the
+    pelvis' travel alike (the pelvis moves steadily), where it shortens a stride time
+    against a stride length measured at the standing heel (stride length / stride time
+    errs by the event's error over the stride, ~2 % a frame at 50 Hz).  Steps span half
+    a sway cycle: their chords carry the sway's few centimetres across.
     """
-    strides = gait.accepted_strides()
-    spans = [(x.start_s, x.end_s) for x in strides] or \
-            [(x.start_s, x.end_s) for x in gait.accepted_steps()]
+    spans = ([(x.start_s, x.end_s) for x in gait.accepted_strides()] or
+             [(x.start_s, x.end_s) for x in gait.accepted_steps()])
     if not spans:
         return float("nan")
-    period = (np.median([x.duration_s for x in strides]) if strides else
-              2 * np.median([b - a for a, b in spans]))
+    a, b = np.array(spans).T
     p = pelvis[:, :2]
-    v = np.gradient(p, axis=0) * rate
-    w = max(1, int(round(period * rate)))
-    kernel = np.ones(w) / w
-    finite = np.isfinite(v).all(axis=1)
-    vv = np.where(finite[:, None], v, 0.0)
-    num = np.column_stack([np.convolve(vv[:, k], kernel, mode="same") for k in range(2)])
-    den = np.convolve(finite.astype(float), kernel, mode="same")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        speed = np.linalg.norm(num, axis=1) / den
-    speed[den < 0.9] = np.nan                 # windows reaching past the data or a gap
-    t = t0 + np.arange(len(p)) / rate
-    inside = np.zeros(len(p), bool)
-    for a, b in spans:
-        inside |= (t >= a) & (t <= b)
-    ok = inside & np.isfinite(speed)
-    if not ok.any():                          # spans too short for the window: chords
-        a, b = np.array(spans).T
-        travel = np.linalg.norm(_at(p, t0, rate, b) - _at(p, t0, rate, a), axis=1)
-        good = np.isfinite(travel)
-        return float(travel[good].sum() / (b - a)[good].sum()) if good.any() else np.nan
-    return float(np.mean(speed[ok]))
+    # each end averaged over ±10 % of the span, the same phase at both: noise averages out
+    k = np.linspace(-0.1, 0.1, 9)[None, :]
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # an end never seen: NaN
+        ends = [np.nanmean(_at(p, t0, rate, (t[:, None] + k * (b - a)[:, None]).ravel())
+                           .reshape(len(t), k.size, 2), axis=1) for t in (a, b)]
+    travel = np.linalg.norm(ends[1] - ends[0], axis=1)
+    good = np.isfinite(travel)
+    return float(travel[good].sum() / (b - a)[good].sum()) if good.any() else float("nan")
 
 
 def _swing_direction(pts: dict[str, np.ndarray], gait: GaitCheck, t0: float, rate: float

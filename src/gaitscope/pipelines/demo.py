@@ -99,16 +99,56 @@ def _analysis_of(outcome: Outcome) -> Any:
     return result if hasattr(result, "cycles") else result.analysis
 
 
-def _gait_rows(check: _Check, outcome: Outcome, truth: Trial) -> None:
-    """Speed, cadence and stride length of the lab's analysis against the walk's."""
-    p = _analysis_of(outcome).parameters
-    check.relative("walking speed", "speed_m_s", p.speed_m_s, truth.meta["speed_m_s"], "m/s")
-    check.relative("cadence", "cadence_steps_min", p.cadence_steps_min,
-                   truth.meta["cadence_steps_min"], "steps/min", ".1f")
+def _at(m: Motion, x: np.ndarray, t: float) -> np.ndarray:
+    """``x (frames, 2)`` of ``m`` at time ``t`` (linear)."""
+    return np.array([np.interp(t, m.times_s, x[:, k]) for k in (0, 1)])
+
+
+def _true_strides(analysis: Any, truth: Trial, shift_s: float
+                  ) -> tuple[float, float, float]:
+    """The twin's true cadence, speed and stride length over the strides the analysis
+    measured (its clock minus ``shift_s`` is the truth's): a pass seen for two strides
+    is judged on those two, not on the whole simulated walk.  NaN when none matches."""
+    gait = analysis.gait
+    if gait is None or not gait.walking:
+        return np.nan, np.nan, np.nan
+    m = truth.motion
+    pelvis = np.asarray(m["mid_hip"])[:, :2]
+    durations, speeds, lengths = [], [], []
+    for side in "LR":
+        hs = truth.events.times(side=side, kind="heel_strike")
+        heel = np.asarray(m[f"heel_{side.lower()}"])[:, :2]
+        for stride in gait.accepted_strides(side):
+            start = stride.start_s - shift_s
+            if not len(hs) or abs(hs - start).min() > 0.15:
+                continue
+            i = int(np.abs(hs - start).argmin())
+            if i + 1 >= len(hs):
+                continue
+            a, b = hs[i], hs[i + 1]
+            durations.append(b - a)
+            speeds.append(np.linalg.norm(_at(m, pelvis, b) - _at(m, pelvis, a)) / (b - a))
+            lengths.append(np.linalg.norm(_at(m, heel, b) - _at(m, heel, a)))
+    if not durations:
+        return np.nan, np.nan, np.nan
+    return 120.0 / float(np.mean(durations)), float(np.mean(speeds)), float(np.mean(lengths))
+
+
+def _gait_rows(check: _Check, outcome: Outcome, truth: Trial, shift_s: float = 0.0) -> None:
+    """Speed, cadence and stride length of the lab's analysis against the twin's true
+    strides in view (:func:`_true_strides`)."""
+    analysis = _analysis_of(outcome)
+    p = analysis.parameters
+    cadence, speed, length = _true_strides(analysis, truth, shift_s)
+    if not np.isfinite(cadence):               # nothing measured: the walk's own figures
+        cadence, speed = truth.meta["cadence_steps_min"], truth.meta["speed_m_s"]
+        length = speed * 120.0 / cadence
+    check.relative("walking speed", "speed_m_s", p.speed_m_s, speed, "m/s")
+    check.relative("cadence", "cadence_steps_min", p.cadence_steps_min, cadence,
+                   "steps/min", ".1f")
     sides = np.array([p.per_side[s]["stride_length_m"][0] for s in "LR"])
     stride = float(sides[np.isfinite(sides)].mean()) if np.isfinite(sides).any() else np.nan
-    check.relative("stride length", "stride_m", stride,
-                   truth.meta["speed_m_s"] * 120.0 / truth.meta["cadence_steps_min"], "m")
+    check.relative("stride length", "stride_m", stride, length, "m")
 
 
 def _angle_rows(check: _Check, est: Any, truth: Any, names: Sequence[str],
@@ -210,7 +250,7 @@ def _check_stereo(scene: Any, outcomes: list[Outcome], folder: Path) -> _Check:
     m = cap.trial.motion
     _point_rmse(check, m, scene.trial.motion, m.times_s - shift + off[0], "markers",
                 align=True)
-    _gait_rows(check, outcomes[-1], scene.trial)
+    _gait_rows(check, outcomes[-1], scene.trial, shift - off[0])
     est = cap.analysis.trial.angles
     _angle_rows(check, est, scene.trial.angles, ("knee_flexion_r", "knee_flexion_l"),
                 est.times_s - shift + off[0], "visible leg")
