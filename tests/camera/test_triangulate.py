@@ -6,12 +6,7 @@ import numpy as np
 import pytest
 
 from gaitscope.camera import _triangulate_kernels as _k
-from gaitscope.camera.triangulate import (
-    Triangulation,
-    _repair,
-    stereo_triangulation,
-    triangulate,
-)
+from gaitscope.camera.triangulate import Triangulation, stereo_triangulation, triangulate
 from gaitscope.data import Camera, CameraRig, Keypoints2D, Motion
 from gaitscope.errors import InvalidInput
 from gaitscope.sim import walk
@@ -151,8 +146,9 @@ def _lens_camera() -> Camera:
 
 def test_information_matches_finite_difference_jacobians():
     # Σ_c w_c J_cᵀ J_c with J_c the numerical derivative of Camera.project, pixels per
-    # metre: the elementwise camera-frame form rotated by one matrix product agrees to
-    # the finite-difference error (relative 1e-6).
+    # metre: the M₃₃ block of the second DLT pass (rows weighted by the pixel metric of
+    # the lens at each detection over the squared depth) agrees to the finite-difference
+    # error (relative 1e-6) on exact projections.
     cams = CameraRig((_lens_camera(), rig(3)[1], rig(3)[2]))
     X = np.random.default_rng(0).uniform([1, -0.5, 0.0], [3, 0.5, 1.5], (100, 3))
     w = np.random.default_rng(1).uniform(0.2, 1.0, (3, 100))
@@ -162,10 +158,14 @@ def test_information_matches_finite_difference_jacobians():
     expected = np.einsum("cn,cnki,cnkj->nij", w, J, J)
     ra = _k.rig_arrays(cams)
     uv = cams.project(X)
-    err, info = _k.reproject(ra, ((X - ra.c0) / ra.s).T, uv[..., 0], uv[..., 1], w)
-    assert np.abs(err).max() < 1e-9                              # exact projections
+    x, y, lens = _k.undistort(ra, uv[..., 0], uv[..., 1])
+    metric = _k.pixel_metric(ra, lens)
+    Xn, info = _k.solve(ra, x, y, w, metric)
+    np.testing.assert_allclose((Xn.T * ra.s + ra.c0), X, atol=1e-9)
+    assert np.abs(_k.residuals(ra, Xn, x, y, metric)).max() < 1e-18   # exact projections
     got = np.empty_like(expected)
-    for (i, j), row in zip(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)), info, strict=True):
+    for (i, j), row in zip(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)), info / ra.s ** 2,
+                           strict=True):
         got[:, i, j] = got[:, j, i] = row
     np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
 
@@ -177,50 +177,10 @@ def test_lens_inversion_matches_opencv():
     g = np.random.default_rng(0)
     uv = np.stack([g.uniform(0, 640, 5000), g.uniform(0, 480, 5000)], axis=-1)
     uv[::50] = np.nan
-    x, y = _k.undistort(_k.rig_arrays(CameraRig((cam,))), uv[None, :, 0], uv[None, :, 1])
+    x, y, _ = _k.undistort(_k.rig_arrays(CameraRig((cam,))), uv[None, :, 0], uv[None, :, 1])
     ref = cam.undistort_points(uv)
     np.testing.assert_allclose(np.stack([x[0], y[0]], -1), ref, atol=1e-12)
     assert np.array_equal(np.isnan(x[0]), np.isnan(ref[:, 0]))
-
-
-def test_fast_path_equals_the_subset_search_everywhere(motion):
-    # 5 % of the views moved 20–40 px.  Running the pair consensus and gating on every
-    # point (the reference) and only on the points whose all-view solution fails the
-    # 3 px gate (triangulate) gives the same views and points; where a planted outlier
-    # could be rejected (≥ 3 views, one moved) the point is back at the noise level.
-    cams = rig(4)
-    kp = view(motion, cams, 0.3)
-    g = np.random.default_rng(3)
-    xy = kp.xy.copy()
-    hit = np.isfinite(xy[..., 0]) & (g.random(xy.shape[:3]) < 0.05)
-    angle = g.uniform(0, 2 * np.pi, hit.sum())
-    xy[hit] += g.uniform(20, 40, hit.sum())[:, None] * np.c_[np.cos(angle), np.sin(angle)]
-    bad = Keypoints2D(xy, kp.confidence, kp.names, kp.rate_hz, kp.camera_names)
-    result = triangulate(bad, cams, max_reprojection_px=3.0)
-
-    ra = _k.rig_arrays(cams)
-    u, v = (np.ascontiguousarray(xy[..., k].reshape(4, -1)) for k in (0, 1))
-    x, y = _k.undistort(ra, u, v)
-    seen = np.isfinite(x)
-    w = np.where(seen, kp.confidence.reshape(4, -1), 0.0) * ra.focal2
-    x, y = np.nan_to_num(x), np.nan_to_num(y)
-    X, used = _repair(_k.solve(ra, x, y, w), w > 0, ra, x, y, w, u, v, 3.0, 2)
-    X = (X * ra.s + ra.c0[:, None]).T
-    X[used.sum(axis=0) < 2] = np.nan
-    used &= np.isfinite(X[:, 0])
-    np.testing.assert_array_equal(result.cameras_used.reshape(4, -1), used)
-    np.testing.assert_allclose(result.motion.positions.reshape(-1, 3), X, atol=1e-9)
-
-    views = np.isfinite(kp.xy[..., 0]).sum(axis=0)
-    repairable = (hit.sum(axis=0) == 1) & (views >= 3)
-    dropped = (hit & ~result.cameras_used).any(axis=0)
-    assert repairable.sum() > 100
-    assert dropped[repairable].mean() > 0.95    # 0.99; the rest moved along epipolar lines
-    fixed = repairable & dropped
-    err = errors_m(result, motion)[fixed]
-    clean = errors_m(triangulate(kp, cams), motion)[fixed]
-    assert np.sqrt(np.mean(err ** 2)) < 1.5 * np.sqrt(np.mean(clean ** 2))
-    assert result.reprojection_px[fixed].max() < 3.0
 
 
 def test_uncertainty_grows_with_distance_and_shrinks_with_baseline():

@@ -21,6 +21,11 @@ from gaitscope.data.camera import CameraRig
 # (test_lens_inversion_matches_opencv: a strong lens over the whole image, to 1e-12).
 _STEP_TOL = 1e-7
 _MAX_NEWTON = 20
+# OpenBLAS hands a product of more than m·k·n = 2¹⁸ multiply-adds to its thread pool.
+# For the thin products here (m, k ≤ 36) that costs more than it saves on an idle
+# machine and several times the product on a busy one, so wide products run in column
+# chunks below the limit (bench/triangulation_speed.py).
+_SERIAL_MNK = 1 << 18
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,10 +33,11 @@ class RigArrays:
     """Camera constants as ``(C, 1)`` columns, and the normalised ``[R | t]``.
 
     ``P (C, 3, 4)`` maps the centred, scaled world ``X' = (X − c0) / s`` to camera
-    coordinates (see :func:`normalised_cameras`).  ``focal2 (C, 1)`` is ``fx · fy``;
-    ``Q`` and ``T`` are the maps of :func:`_dlt_map` and :func:`_rotation_map`;
-    ``KtK (3, C, 1)`` the entries ``(xx, xy, yy)`` of ``K₂ᵀ K₂`` (``K₂ = K[:2, :2]``).
-    The flags say whether any camera has skew, ``k3``, tangential or radial terms.
+    coordinates in metres (see :func:`normalised_cameras`); ``P3 (3 C, 3)`` and
+    ``Pt (C, 3, 1)`` are its rotation rows and translations.  ``focal2 (C, 1)`` is
+    ``fx · fy``; ``Q4`` and ``Q6`` are the maps of :func:`_dlt_map`; ``KtK (3, C, 1)``
+    the entries ``(xx, xy, yy)`` of ``K₂ᵀ K₂`` (``K₂ = K[:2, :2]``).  The flags say
+    whether any camera has skew, ``k3``, tangential or radial terms.
     """
 
     fx: np.ndarray
@@ -44,18 +50,24 @@ class RigArrays:
     k3: np.ndarray
     p1: np.ndarray
     p2: np.ndarray
-    R: np.ndarray
     P: np.ndarray
+    P3: np.ndarray
+    Pt: np.ndarray
     c0: np.ndarray
     s: float
     focal2: np.ndarray
-    Q: np.ndarray
-    T: np.ndarray
+    Q4: np.ndarray
+    Q6: np.ndarray
     KtK: np.ndarray
     has_skew: bool
     has_k3: bool
     has_tangential: bool
     has_radial: bool
+
+    @property
+    def has_lens(self) -> bool:
+        """Whether any camera has lens distortion."""
+        return self.has_radial or self.has_tangential
 
 
 def normalised_cameras(rig: CameraRig) -> tuple[np.ndarray, np.ndarray, float]:
@@ -82,14 +94,15 @@ def rig_arrays(rig: CameraRig) -> RigArrays:
         return np.ascontiguousarray(a, dtype=float).reshape(-1, 1)
 
     P, c0, s = normalised_cameras(rig)
-    R = np.stack([c.R for c in rig])
     sk = K[:, 0, 1]
     KtK = np.stack([K[:, 0, 0] ** 2, K[:, 0, 0] * sk, sk ** 2 + K[:, 1, 1] ** 2])[:, :, None]
     return RigArrays(fx=col(K[:, 0, 0]), fy=col(K[:, 1, 1]), cx=col(K[:, 0, 2]),
                      cy=col(K[:, 1, 2]), skew=col(K[:, 0, 1]), k1=col(dist[:, 0]),
                      k2=col(dist[:, 1]), p1=col(dist[:, 2]), p2=col(dist[:, 3]),
-                     k3=col(dist[:, 4]), R=R, P=P, c0=c0, s=s,
-                     focal2=col(K[:, 0, 0] * K[:, 1, 1]), Q=_dlt_map(P), T=_rotation_map(R),
+                     k3=col(dist[:, 4]), P=P,
+                     P3=np.ascontiguousarray(P[:, :, :3].reshape(-1, 3)),
+                     Pt=np.ascontiguousarray(P[:, :, 3:]), c0=c0, s=s,
+                     focal2=col(K[:, 0, 0] * K[:, 1, 1]), Q4=_dlt_map(P, 4), Q6=_dlt_map(P, 6),
                      KtK=KtK, has_skew=bool((K[:, 0, 1] != 0).any()),
                      has_k3=bool((dist[:, 4] != 0).any()),
                      has_tangential=bool((dist[:, 2:4] != 0).any()),
@@ -97,12 +110,29 @@ def rig_arrays(rig: CameraRig) -> RigArrays:
 
 
 def take(ra: RigArrays, cams: np.ndarray) -> RigArrays:
-    """The constants of the cameras ``cams`` (indices), as ``(len(cams), 1)`` columns."""
+    """The lens constants of the cameras ``cams`` (indices), as ``(len(cams), 1)``
+    columns (for :func:`_newton` on scattered views; the pose arrays are the rig's)."""
     fields = {k: getattr(ra, k)[cams] for k in ("fx", "fy", "cx", "cy", "skew", "k1", "k2",
-                                                "k3", "p1", "p2", "R", "P", "focal2")}
-    return RigArrays(**fields, c0=ra.c0, s=ra.s, Q=ra.Q, T=ra.T, KtK=ra.KtK[:, cams],
-                     has_skew=ra.has_skew, has_k3=ra.has_k3, has_tangential=ra.has_tangential,
-                     has_radial=ra.has_radial)
+                                                "k3", "p1", "p2", "focal2")}
+    return RigArrays(**fields, P=ra.P, P3=ra.P3, Pt=ra.Pt, c0=ra.c0, s=ra.s, Q4=ra.Q4, Q6=ra.Q6,
+                     KtK=ra.KtK[:, cams], has_skew=ra.has_skew, has_k3=ra.has_k3,
+                     has_tangential=ra.has_tangential, has_radial=ra.has_radial)
+
+
+def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B`` for a small ``A (m, k)`` and a wide ``B (k, n)``, on the calling thread.
+
+    Column chunks of at most ``_SERIAL_MNK`` multiply-adds each (see its comment).
+    """
+    m, k = A.shape
+    n = B.shape[1]
+    step = max(64, _SERIAL_MNK // (m * k))
+    if n <= step:
+        return A @ B
+    out = np.empty((m, n))
+    for i in range(0, n, step):
+        np.matmul(A, B[:, i:i + step], out=out[:, i:i + step])
+    return out
 
 
 # upper triangle of a symmetric 3 × 3 matrix, then the last column of the 4 × 4 one
@@ -110,68 +140,72 @@ _SYM = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 _DLT = _SYM + ((0, 3), (1, 3), (2, 3))
 
 
-def _dlt_map(P: np.ndarray) -> np.ndarray:
-    """``(9, 4 C)`` map from the row coefficients to the normal-matrix entries.
+def _dlt_map(P: np.ndarray, terms: int) -> np.ndarray:
+    """``(9, terms · C)`` map from per-view coefficients to the normal-matrix entries.
 
-    With ``a_c1 = x_c p₃ − p₁`` and ``a_c2 = y_c p₃ − p₂`` (``p_i`` the rows of ``P_c``),
-    ``M = Σ_c w_c (a_c1 a_c1ᵀ + a_c2 a_c2ᵀ)`` is linear in the four coefficients
-    ``(w (x² + y²), w x, w y, w)`` of every camera; row ``k`` of the map gives the
-    ``k``-th entry of ``_DLT``.
+    With ``a_c1 = x_c p₃ − p₁`` and ``a_c2 = y_c p₃ − p₂`` (``p_i`` the rows of ``P_c``)
+    and a symmetric ``2 × 2`` metric ``B_c`` per view, ``M = Σ_c v_c [a_c1 a_c2] B_c
+    [a_c1 a_c2]ᵀ`` is linear in six coefficients per camera: ``v (B₁₁x² + 2B₁₂xy +
+    B₂₂y²)``, ``v (B₁₁x + B₁₂y)``, ``v (B₁₂x + B₂₂y)``, ``v B₁₁``, ``v B₁₂``, ``v B₂₂``
+    (``terms=6``).  With ``B = I`` they are the four ``(w (x² + y²), w x, w y, w)``
+    (``terms=4``).  Row ``k`` of the map gives the ``k``-th entry of ``_DLT``.
     """
     p1, p2, p3 = P[:, 0], P[:, 1], P[:, 2]
-    Q = np.empty((len(_DLT), 4, len(P)))
+    Q = np.empty((len(_DLT), terms, len(P)))
     for k, (i, j) in enumerate(_DLT):
         Q[k, 0] = p3[:, i] * p3[:, j]
         Q[k, 1] = -(p1[:, i] * p3[:, j] + p3[:, i] * p1[:, j])
         Q[k, 2] = -(p2[:, i] * p3[:, j] + p3[:, i] * p2[:, j])
-        Q[k, 3] = p1[:, i] * p1[:, j] + p2[:, i] * p2[:, j]
+        if terms == 4:
+            Q[k, 3] = p1[:, i] * p1[:, j] + p2[:, i] * p2[:, j]
+        else:
+            Q[k, 3] = p1[:, i] * p1[:, j]
+            Q[k, 4] = p1[:, i] * p2[:, j] + p2[:, i] * p1[:, j]
+            Q[k, 5] = p2[:, i] * p2[:, j]
     return Q.reshape(len(_DLT), -1)
 
 
-def _rotation_map(R: np.ndarray) -> np.ndarray:
-    """``(6, 6 C)`` map from camera-frame symmetric matrices to ``Σ_c R_cᵀ H_c R_c``.
-
-    Inputs are the ``_SYM`` entries of every ``H_c`` with entries 2 and 4 negated (the
-    layout of :func:`information`); outputs the ``_SYM`` entries of the sum.
-    """
-    T = np.empty((6, 6, len(R)))
-    for o, (i, j) in enumerate(_SYM):
-        for n, (k, m) in enumerate(_SYM):
-            T[o, n] = R[:, k, i] * R[:, m, j] + (R[:, m, i] * R[:, k, j] if k != m else 0.0)
-    T[:, [2, 4]] *= -1.0
-    return T.reshape(6, -1)
-
-
 # -- lens --------------------------------------------------------------------------------
-def _lens(ra: RigArrays, x: np.ndarray, y: np.ndarray, jacobian: bool):
-    """Distorted ``(xd, yd)`` of normalised ``(x, y)`` ``(C, N)``, and optionally the
-    ``2 × 2`` derivative ``(d11, d12, d22)`` (symmetric: ``d21 = d12``)."""
+def _lens(ra: RigArrays, x: np.ndarray, y: np.ndarray):
+    """Distorted ``(xd, yd)`` of normalised ``(x, y)`` ``(C, N)`` and the ``2 × 2``
+    derivative ``(d11, d12, d22)`` (symmetric: ``d21 = d12``)."""
     x2, y2, xy = x * x, y * y, x * y
     r2 = x2 + y2
     if ra.has_k3:
-        radial = 1.0 + r2 * (ra.k1 + r2 * (ra.k2 + r2 * ra.k3))
+        radial = ra.k3 * r2
+        radial += ra.k2
+        radial *= r2
+        dr = (3.0 * ra.k3) * r2                                       # d radial / d r²
+        dr += 2.0 * ra.k2
+        dr *= r2
     else:
-        radial = 1.0 + r2 * (ra.k1 + r2 * ra.k2)
+        radial = ra.k2 * r2
+        dr = (2.0 * ra.k2) * r2
+    radial += ra.k1
+    radial *= r2
+    radial += 1.0
+    dr += ra.k1
+    dr *= 2.0
     xd, yd = x * radial, y * radial
+    d11 = x2 * dr
+    d11 += radial
+    d22 = y2 * dr
+    d22 += radial
+    d12 = xy * dr
     if ra.has_tangential:
+        p1x, p1y, p2x, p2y = ra.p1 * x, ra.p1 * y, ra.p2 * x, ra.p2 * y
         xd += 2.0 * ra.p1 * xy + ra.p2 * (r2 + 2.0 * x2)
         yd += ra.p1 * (r2 + 2.0 * y2) + 2.0 * ra.p2 * xy
-    if not jacobian:
-        return xd, yd
-    dr = ra.k1 + r2 * (2.0 * ra.k2 + 3.0 * ra.k3 * r2) if ra.has_k3 \
-        else ra.k1 + (2.0 * ra.k2) * r2                               # d radial / d r²
-    dr *= 2.0
-    d11, d22, d12 = radial + x2 * dr, radial + y2 * dr, xy * dr
-    if ra.has_tangential:
-        d11 += 2.0 * ra.p1 * y + 6.0 * ra.p2 * x
-        d12 += 2.0 * ra.p1 * x + 2.0 * ra.p2 * y
-        d22 += 6.0 * ra.p1 * y + 2.0 * ra.p2 * x
+        d11 += 2.0 * p1y + 6.0 * p2x
+        d12 += 2.0 * (p1x + p2y)
+        d22 += 6.0 * p1y + 2.0 * p2x
     return xd, yd, d11, d12, d22
 
 
 def _newton(ra: RigArrays, x, y, xd, yd):
-    """One Newton step on ``distort(x, y) = (xd, yd)``, in place; the step size."""
-    fx, fy, d11, d12, d22 = _lens(ra, x, y, True)
+    """One Newton step on ``distort(x, y) = (xd, yd)``, in place: the step size and
+    the lens derivative ``(d11, d12, d22)`` where the step started."""
+    fx, fy, d11, d12, d22 = _lens(ra, x, y)
     fx -= xd
     fy -= yd
     det = d11 * d22
@@ -187,46 +221,73 @@ def _newton(ra: RigArrays, x, y, xd, yd):
     np.abs(dx, out=dx)
     np.abs(dy, out=dy)
     dx += dy
-    return dx
+    return dx, (d11, d12, d22)
 
 
 def undistort(ra: RigArrays, u: np.ndarray, v: np.ndarray):
-    """Normalised undistorted coordinates ``(x, y)`` ``(C, N)`` of pixels ``(u, v)``.
+    """Normalised undistorted coordinates ``(x, y)`` ``(C, N)`` of pixels ``(u, v)``, and
+    the lens derivative there: ``(d11, d12, d22)`` planes, or ``None`` without a lens.
 
     Inverts the lens of :class:`~gaitscope.data.camera.Camera` by Newton's method from
     the two-term inverse series of the radial part (Drap & Lefèvre 2016), to an error
     below ~1e-14 (the tolerance of :meth:`Camera.undistort_points`, which iterates
     OpenCV's fixed point instead).  NaN in, NaN out; points where Newton's method does
-    not converge (outside the region where the lens is invertible) are NaN.
+    not converge (outside the region where the lens is invertible) are NaN.  The
+    derivative is the one of the last step's start, within ~1e-7 of the solution.
     """
     yd = (v - ra.cy) / ra.fy
     xd = u - ra.cx
     if ra.has_skew:
         xd -= ra.skew * yd
     xd /= ra.fx
-    if not (ra.has_radial or ra.has_tangential):
-        return xd, yd
+    if not ra.has_lens:
+        return xd, yd, None
     q = xd * xd + yd * yd
     g = 1.0 + q * (-ra.k1 + q * (3.0 * ra.k1 * ra.k1 - ra.k2))
     x, y = xd * g, yd * g
     _newton(ra, x, y, xd, yd)
-    step = _newton(ra, x, y, xd, yd)
+    step, lens = _newton(ra, x, y, xd, yd)
     bad = step > _STEP_TOL
     if bad.any():                               # strong distortion: iterate where needed
         ci, ni = np.nonzero(bad)
         sub = take(ra, ci)
         xs, ys, xds, yds = (a[ci, ni][:, None] for a in (x, y, xd, yd))
         for _ in range(_MAX_NEWTON):
-            step = _newton(sub, xs, ys, xds, yds)
+            step, ds = _newton(sub, xs, ys, xds, yds)
             if not (step > _STEP_TOL).any():
                 break
         ok = ~(step[:, 0] > _STEP_TOL)
         x[ci, ni] = np.where(ok, xs[:, 0], np.nan)
         y[ci, ni] = np.where(ok, ys[:, 0], np.nan)
-    return x, y
+        for d, dsub in zip(lens, ds, strict=True):
+            d[ci, ni] = dsub[:, 0]
+    return x, y, lens
 
 
 # -- DLT -----------------------------------------------------------------------------------
+def pixel_metric(ra: RigArrays, lens):
+    """``B_c = (K₂ D_c)ᵀ (K₂ D_c)``, the metric that turns a normalised image offset at a
+    detection into squared pixels: ``(b11, b12, b22)`` ``(C, N)`` planes from the lens
+    derivatives ``lens`` (:func:`undistort`), or ``(C, 1)`` columns without a lens."""
+    if lens is None:
+        return tuple(ra.KtK)
+    d11, d12, d22 = lens
+    u1, u2 = ra.fx * d11, ra.fx * d12                                # rows of K₂ D
+    if ra.has_skew:
+        u1 += ra.skew * d12
+        u2 += ra.skew * d22
+    w1, w2 = ra.fy * d12, ra.fy * d22
+    b12 = u1 * u2
+    b12 += w1 * w2
+    u1 *= u1
+    w1 *= w1
+    u1 += w1
+    u2 *= u2
+    w2 *= w2
+    u2 += w2
+    return u1, b12, u2
+
+
 def _cramer(M: np.ndarray) -> np.ndarray:
     """``(3, N)`` minimiser of ``(X, 1) M (X, 1)ᵀ`` from the ``_DLT`` entries ``(9, N)``.
 
@@ -248,115 +309,97 @@ def _cramer(M: np.ndarray) -> np.ndarray:
     return X
 
 
-def _normal(ra: RigArrays, x, y, r2, w) -> np.ndarray:
-    """The ``_DLT`` entries ``(9, N)`` of the weighted normal matrices (one GEMM)."""
-    W = np.empty((4,) + w.shape)
-    np.multiply(w, r2, out=W[0])
-    np.multiply(w, x, out=W[1])
-    np.multiply(w, y, out=W[2])
-    W[3] = w
-    return ra.Q @ W.reshape(-1, w.shape[1])
-
-
 def depths(ra: RigArrays, X: np.ndarray) -> np.ndarray:
-    """Depths ``z_c`` ``(C, N)`` of normalised-world points ``X (3, N)``."""
-    return ra.P[:, 2, :3] @ X + ra.P[:, 2, 3:4]
+    """Depths ``z_c`` ``(C, N)`` (metres) of normalised-world points ``X (3, N)``."""
+    z = matmul(ra.P[:, 2, :3], X)
+    z += ra.P[:, 2, 3:4]
+    return z
 
 
-def solve(ra: RigArrays, x, y, w) -> np.ndarray:
-    """Weighted two-pass DLT: normalised-world points ``(3, N)``, NaN if degenerate.
+def solve(ra: RigArrays, x, y, weights, metric):
+    """Weighted two-pass DLT: normalised-world points ``(3, N)`` and their information.
 
     ``x, y (C, N)`` undistorted normalised coordinates (finite: 0 where not seen);
-    ``w (C, N)`` the squared row weights (0 for a view not used), already holding
-    ``f_c²``; the second pass divides them by the squared depths of the first solution
-    (Hartley & Sturm 1997, "Iterative-LS").
+    ``weights (C, N)`` the confidences (inverse variances, 0 for a view not used);
+    ``metric`` the :func:`pixel_metric` of the views.  The first pass weights the rows
+    by ``f_c²`` (``fx · fy``); the second weights each view's two rows by ``B_c /
+    z_c²`` at the first solution's depths (Hartley & Sturm 1997, "Iterative-LS"), so
+    that its algebraic cost is the confidence-weighted squared pixel reprojection
+    error, lens included, to first order.  The ``M₃₃`` block of that normal matrix is
+    then the Fisher information ``Σ_c w_c J_cᵀ J_c`` of the pixel projections with
+    respect to the normalised world (``J_c = K₂ D_c A_c / z_c``, ``A_c`` the first three
+    columns of the two rows: the derivative of the projection to first order in the
+    residual); returned as its ``_SYM`` entries ``(6, N)``.  Views behind their camera
+    at the first solution do not count in the second pass.  NaN where degenerate.
     """
-    r2 = x * x + y * y
-    X = _cramer(_normal(ra, x, y, r2, w))
+    C, n = weights.shape
+    W = np.empty((6, C, n))
+    np.multiply(weights, ra.focal2, out=W[3])
+    np.multiply(W[3], x, out=W[1])
+    np.multiply(W[3], y, out=W[2])
+    np.multiply(W[1], x, out=W[0])
+    W[0] += W[2] * y
+    X = _cramer(matmul(ra.Q4, W[:4].reshape(-1, n)))
     z = depths(ra, X)
     with np.errstate(divide="ignore", invalid="ignore"):
         z *= z
-        w2 = w / z
-    bad = ~np.isfinite(w2)
+        v = weights / z
+    v[~np.isfinite(v)] = 0.0
+    b11, b12, b22 = metric
+    c31, c32, B11, B12, B22 = W[1], W[2], W[3], W[4], W[5]
+    np.multiply(v, b11, out=B11)
+    np.multiply(v, b12, out=B12)
+    np.multiply(v, b22, out=B22)
+    np.multiply(B11, x, out=c31)
+    c31 += B12 * y
+    np.multiply(B12, x, out=c32)
+    c32 += B22 * y
+    np.multiply(c31, x, out=W[0])
+    W[0] += c32 * y
+    M = matmul(ra.Q6, W.reshape(-1, n))
+    X2 = _cramer(M)
+    bad = np.isnan(X2[0])
     if bad.any():
-        w2[bad] = w[bad]
-    X2 = _cramer(_normal(ra, x, y, r2, w2))
-    bad = np.isnan(X2)
-    if bad.any():
-        X2[bad] = X[bad]
-    return X2
+        X2[:, bad] = X[:, bad]
+    return X2, M[:6]
 
 
-# -- reprojection and information -----------------------------------------------------------
-def reproject(ra: RigArrays, X: np.ndarray, u, v, weights=None):
-    """Pixel reprojection distances ``(C, N)`` of normalised-world ``X (3, N)``.
+def residuals(ra: RigArrays, X: np.ndarray, x, y, metric) -> np.ndarray:
+    """Squared pixel residuals ``(C, N)`` of normalised-world points ``X (3, N)``.
 
-    With ``weights (C, N)`` (inverse variances of the views used, 0 for the others),
-    also the ``(6, N)`` ``_SYM`` entries of the Fisher information ``Σ_c w_c J_cᵀ J_c``
-    in pixels⁻² · metres⁻² (``J_c`` the ``(2, 3)`` derivative of camera ``c``'s
-    projection, lens included, at ``X``): with ``J_c = (K₂ D_c / z_c) [I₂ | −m_c] R_c``
-    (``D_c`` the lens derivative, ``m_c`` the normalised projection), ``J_cᵀ J_c`` is
-    ``R_cᵀ H_c R_c`` for a camera-frame ``H_c`` built elementwise, and the rotation and
-    the sum over cameras are one matrix product.
+    ``x, y (C, N)`` are the undistorted detections and ``metric`` their
+    :func:`pixel_metric`.  The residual of camera ``c`` is ``|K₂ D_c (m_c − x_c)|``,
+    ``m_c`` the projection of ``X`` before the lens and ``D_c`` the lens derivative at
+    the detection: the distance between the detection and the distorted projection to
+    first order in the residual (the neglected term is the lens curvature times the
+    squared residual, below 1e-3 of a 3 px residual for the lenses of practice; tested
+    against :meth:`Camera.project`).  Views behind their camera have NaN residuals.
     """
     C = ra.P.shape[0]
-    pc = (ra.P[:, :, :3].reshape(3 * C, 3) @ X).reshape(C, 3, -1)
-    pc += ra.P[:, :, 3:]
+    pc = matmul(ra.P3, X).reshape(C, 3, -1)
+    pc += ra.Pt
     z = pc[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         iz = 1.0 / z
     behind = ~(z > 0)
     if behind.any():
         iz[behind] = np.nan
-    x = pc[:, 0] * iz
-    y = pc[:, 1] * iz
-    lens = _lens(ra, x, y, weights is not None)
-    xd, yd = lens[0], lens[1]
-    du = ra.fx * xd
-    if ra.has_skew:
-        du += ra.skew * yd
-    du += ra.cx
-    du -= u
-    dv = ra.fy * yd
-    dv += ra.cy
-    dv -= v
-    du *= du
-    dv *= dv
-    du += dv
-    err = np.sqrt(du, out=du)
-    if weights is None:
-        return err
-    d11, d12, d22 = lens[2:]
-    kxx, kxy, kyy = ra.KtK
-    e11, e12 = kxx * d11, kxx * d12
-    e21, e22 = kyy * d12, kyy * d22
-    if ra.has_skew:
-        e11 += kxy * d12
-        e12 += kxy * d22
-        e21 += kxy * d11
-        e22 += kxy * d12
-    wz = iz * iz
-    wz *= weights
-    H = np.empty((6,) + weights.shape)
-    b11, b12, q1, b22, q2, h33 = H
-    np.multiply(d11, e11, out=b11)
-    b11 += d12 * e21
-    np.multiply(d11, e12, out=b12)
-    b12 += d12 * e22
-    np.multiply(d12, e12, out=b22)
-    b22 += d22 * e22
-    b11 *= wz
-    b12 *= wz
-    b22 *= wz
-    np.multiply(b11, x, out=q1)
-    q1 += b12 * y
-    np.multiply(b12, x, out=q2)
-    q2 += b22 * y
-    np.multiply(x, q1, out=h33)
-    h33 += y * q2
-    if behind.any():                            # a view behind its camera has no say
-        H[:, behind] = 0.0
-    return err, ra.T @ H.reshape(6 * C, -1)
+    ex, ey = pc[:, 0], pc[:, 1]
+    ex *= iz
+    ex -= x
+    ey *= iz
+    ey -= y
+    b11, b12, b22 = metric
+    e2 = ex * ey
+    e2 *= b12
+    e2 += e2
+    ex *= ex
+    ex *= b11
+    e2 += ex
+    ey *= ey
+    ey *= b22
+    e2 += ey
+    return e2
 
 
 def covariance(info: np.ndarray, X: np.ndarray, noise2: float) -> np.ndarray:
@@ -375,4 +418,3 @@ def covariance(info: np.ndarray, X: np.ndarray, noise2: float) -> np.ndarray:
         if i != j:
             cov[:, j, i] = cov[:, i, j]
     return cov
-

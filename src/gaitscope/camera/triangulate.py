@@ -1,4 +1,4 @@
-"""Multi-camera triangulation: batched DLT, outlier-camera rejection, 3D covariance.
+"""Multi-camera triangulation: batched DLT, outlier-view rejection, 3D covariance.
 
 Every point of every frame is solved together.  The linear (DLT) system of a point seen
 by cameras ``c`` at undistorted normalised image coordinates ``(x_c, y_c)`` stacks two
@@ -21,10 +21,12 @@ and the estimate is the linearised maximum-likelihood one whose covariance
 :func:`triangulate` reports.
 
 The points run in blocks small enough for every temporary to stay in cache, each block
-through the whole pipeline (the kernels are in :mod:`._triangulate_kernels`): lens
-inversion by Newton's method, the two-pass DLT with every view, reprojection errors and
-the Fisher information (lens included) in one pass.  Only the points some view of which
-then reprojects beyond ``max_reprojection_px`` go through the outlier-camera search.
+through the whole first pass (the kernels are in :mod:`._triangulate_kernels`): lens
+inversion by Newton's method (which also gives the lens derivative at each detection),
+the two-pass DLT with every view, the pixel residuals and the Fisher information.  The
+outlier-view rejection (:mod:`._triangulate_outliers`) then measures each keypoint's
+detection noise on the whole trial and re-solves only the points whose views disagree
+beyond it.
 
 Seed 002 §5.4 triangulates a calibrated stereo pair with Bouguet's
 ``stereo_triangulation``; :func:`stereo_triangulation` keeps that function's signature
@@ -35,11 +37,11 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
-from itertools import combinations
 
 import numpy as np
 
 from gaitscope.camera import _triangulate_kernels as _k
+from gaitscope.camera import _triangulate_outliers as _o
 from gaitscope.data.camera import Camera, CameraRig
 from gaitscope.data.keypoints import Keypoints2D
 from gaitscope.data.motion import Motion
@@ -68,7 +70,8 @@ class Triangulation:
     ----------
     motion
         Triangulated points ``(frames, points, 3)`` in the rig's world frame (metres,
-        ``frame="world"``); NaN where fewer than ``min_cameras`` views were usable.
+        ``frame="world"``); NaN where fewer than ``min_cameras`` views were usable or
+        the point was withheld.
     reprojection_px
         ``(frames, points)``: RMS over the cameras used of the pixel distance between
         the detection and the projection (with lens distortion) of the solution.
@@ -79,6 +82,14 @@ class Triangulation:
     covariance_m2
         ``(frames, points, 3, 3)``: covariance of the position in m², propagated from
         the pixel noise ``noise_px`` through the linearised projections.
+    withheld
+        ``(frames, points)`` booleans: points seen by enough cameras but left NaN
+        because their views disagree and no subset of them can be trusted (all False
+        without outlier rejection).
+    noise_sd_px
+        ``(points,)``: the detection noise measured on the trial for each keypoint,
+        per image coordinate of a view of confidence 1, px (NaN without outlier
+        rejection).
     """
 
     motion: Motion
@@ -86,126 +97,112 @@ class Triangulation:
     n_cameras: np.ndarray
     cameras_used: np.ndarray
     covariance_m2: np.ndarray
+    withheld: np.ndarray
+    noise_sd_px: np.ndarray
 
 
-# -- outlier rejection (the few points whose all-view solution fails the gate) ----------
-def _consensus(ra, x, y, w, u, v, threshold, min_cameras):
-    """Views agreeing with the best camera pair of each point: ``(C, n)`` booleans.
+@dataclass(eq=False)
+class _Pass:
+    """The first pass over all points ``n``.
 
-    Every pair of cameras (exhaustive RANSAC, deterministic) proposes a point; the pair
-    with the most views within ``threshold`` px wins, ties going to the smaller mean
-    error, then to the first pair.  Points where no pair reaches ``min_cameras`` inliers
-    keep all their views.  All pairs of all points are solved in one batch.
+    Detections ``x, y`` ``(C, n)`` and their pixel metric ``metric`` (three ``(C, n)``
+    planes, or the rig's columns without a lens) are kept only for the outlier search;
+    ``weights (C, n)`` the confidences (0: not used); ``X (3, n)`` the solutions
+    (normalised world) and ``info (6, n)`` their information; ``ssr``, ``worst`` and
+    ``sq`` ``(n,)`` the confidence-weighted sum, the largest and the sum of the squared
+    pixel residuals over the views used.
     """
-    seen = w > 0
-    C, n = seen.shape
-    pairs = np.array(list(combinations(range(C), 2)))                   # (K, 2)
-    both = seen[pairs[:, 0]].T & seen[pairs[:, 1]].T                    # (n, K)
-    p, k = np.nonzero(both)                                             # the pairs to try
-    if len(p) == 0:
-        return seen
-    mask = np.zeros((C, len(pairs)))
-    mask[pairs[:, 0], np.arange(len(pairs))] = mask[pairs[:, 1], np.arange(len(pairs))] = 1
-    err = np.empty((C, len(p)))
-    step = max(256, _BLOCK // C)                                        # stay in cache
-    for i in range(0, len(p), step):
-        pi, ki = p[i:i + step], k[i:i + step]
-        err[:, i:i + step] = _k.reproject(
-            ra, _k.solve(ra, x[:, pi], y[:, pi], w[:, pi] * mask[:, ki]), u[:, pi], v[:, pi])
-    inl = seen[:, p] & (err < threshold)                                # (C, tries)
-    count = np.full(both.shape, -1)
-    count[p, k] = inl.sum(axis=0)
-    mean = np.full(both.shape, np.inf)
-    with np.errstate(invalid="ignore"):
-        mean[p, k] = np.where(inl, err, 0.0).sum(axis=0) / np.maximum(count[p, k], 1)
-    valid = count >= min_cameras
-    top = np.where(valid, count, -1).max(axis=1, keepdims=True)
-    mean = np.where(valid & (count == top), mean, np.inf)
-    pick = np.argmax(mean == mean.min(axis=1, keepdims=True), axis=1)   # first of the best
-    where = np.full(both.shape, -1)
-    where[p, k] = np.arange(len(p))
-    chosen = inl[:, np.maximum(where[np.arange(n), pick], 0)]
-    return np.where(valid.any(axis=1), chosen, seen)
+
+    x: np.ndarray | None
+    y: np.ndarray | None
+    metric: tuple | None
+    weights: np.ndarray
+    X: np.ndarray
+    info: np.ndarray
+    ssr: np.ndarray
+    worst: np.ndarray
+    sq: np.ndarray
+
+    @classmethod
+    def empty(cls, ra: _k.RigArrays, n: int, keep_views: bool) -> _Pass:
+        C = ra.P.shape[0]
+
+        def plane():
+            return np.empty((C, n)) if keep_views else None
+
+        if not keep_views:
+            metric = None
+        elif ra.has_lens:
+            metric = (plane(), plane(), plane())
+        else:
+            metric = tuple(ra.KtK)
+        return cls(plane(), plane(), metric, np.empty((C, n)), np.empty((3, n)),
+                   np.empty((6, n)), np.empty(n), np.empty(n), np.empty(n))
 
 
-def _gate(X, used, ra, x, y, w, u, v, threshold, min_cameras):
-    """Drop each point's worst view while its error exceeds ``threshold`` (in place)."""
-    cols = np.arange(used.shape[1])
-    for _ in range(used.shape[0]):
-        err = np.where(used, _k.reproject(ra, X, u, v), -np.inf)
-        worst = np.argmax(err, axis=0)
-        bad = (err[worst, cols] > threshold) & (used.sum(axis=0) > min_cameras)
-        if not bad.any():
-            break
-        used[worst[bad], cols[bad]] = False
-        X[:, bad] = _k.solve(ra, x[:, bad], y[:, bad], np.where(used[:, bad], w[:, bad], 0.0))
-    return X
-
-
-def _repair(X, used, ra, x, y, w, u, v, threshold, min_cameras):
-    """Outlier rejection of the points ``(3, n)`` whose views ``used`` do not all
-    reproject within ``threshold``: consensus (three or more cameras), then gating."""
-    if used.shape[0] >= 3:
-        used = _consensus(ra, x, y, w, u, v, threshold, min_cameras)
-        X = _k.solve(ra, x, y, np.where(used, w, 0.0))
-    return _gate(X, used, ra, x, y, w, u, v, threshold, min_cameras), used
-
-
-def _block(out, sl, ra, uv, conf, confidence_weighting, threshold, min_cameras, noise2):
-    """Triangulate the points ``sl`` of ``uv (C, n, 2)`` into the arrays ``out``.
-
-    Each block (``_BLOCK`` views) runs the whole pipeline while its temporaries are in
-    cache: undistortion, two-pass DLT with every view, reprojection and information;
-    then the outlier-camera search for the few points some view of which reprojects
-    beyond ``threshold``.
-    """
+def _first_pass(out: _Pass, sl: slice, ra, uv, conf, confidence_weighting) -> None:
+    """Undistort, solve with every view and score the points ``sl`` of ``uv (C, n, 2)``,
+    into ``out``."""
     u, v = np.ascontiguousarray(uv[:, sl, 0]), np.ascontiguousarray(uv[:, sl, 1])
-    conf = conf[:, sl]
-    x, y = _k.undistort(ra, u, v)
+    x, y, lens = _k.undistort(ra, u, v)
     seen = np.isfinite(x)
     seen &= np.isfinite(y)
     if confidence_weighting:
-        weights = np.where(seen & (conf > 0), conf, 0.0)
+        c = conf[:, sl]
+        weights = np.where(seen & (c > 0), c, 0.0)
     else:
         weights = seen.astype(float)
     hidden = ~seen
     if hidden.any():
         x[hidden] = 0.0
         y[hidden] = 0.0
-    w = weights * ra.focal2
-    used = w > 0
-    X = _k.solve(ra, x, y, w)
-    err, info = _k.reproject(ra, X, u, v, weights)
-    if threshold is not None:
-        fails = ~(err < threshold)
-        fails &= used
-        # a point with no more than min_cameras views has no view to spare
-        bad = fails.any(axis=0) & np.isfinite(X[0]) & (used.sum(axis=0) > min_cameras)
-        if bad.any():
-            sub = (a[:, bad] for a in (x, y, w, u, v))
-            Xb, ub = _repair(X[:, bad], used[:, bad], ra, *sub, threshold, min_cameras)
-            X[:, bad], used[:, bad] = Xb, ub
-            err[:, bad], info[:, bad] = _k.reproject(ra, Xb, u[:, bad], v[:, bad],
-                                                     np.where(ub, weights[:, bad], 0.0))
-    n_used = used.sum(axis=0)
-    X[:, n_used < min_cameras] = np.nan
-    used &= np.isfinite(X[0])
-    n_used = used.sum(axis=0)
-    err *= err
-    err[~used] = 0.0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt(err.sum(axis=0) / n_used)
-    rms[n_used == 0] = np.nan
-    positions, rms_out, n_out, used_out, cov_out = out
-    cov_out[sl] = _k.covariance(info, X, noise2)
-    X *= ra.s
-    X += ra.c0[:, None]
-    positions[sl] = X.T
-    rms_out[sl], n_out[sl], used_out[:, sl] = rms, n_used, used
+        if lens is not None:
+            for d in lens:
+                d[hidden] = 0.0
+    metric = _k.pixel_metric(ra, lens)
+    X, info = _k.solve(ra, x, y, weights, metric)
+    e2 = _k.residuals(ra, X, x, y, metric)
+    unused = weights <= 0
+    if unused.any():
+        e2[unused] = 0.0
+    if out.x is not None:
+        out.x[:, sl], out.y[:, sl] = x, y
+        if lens is not None:
+            for b, bl in zip(out.metric, metric, strict=True):
+                b[:, sl] = bl
+    out.weights[:, sl], out.X[:, sl], out.info[:, sl] = weights, X, info
+    out.sq[sl] = e2.sum(axis=0)
+    out.worst[sl] = e2.max(axis=0)
+    e2 *= weights
+    out.ssr[sl] = e2.sum(axis=0)
+
+
+def _outliers(p: _Pass, ra, n_points, max_reprojection_px, consistency_sd, min_cameras):
+    """The outlier-view search on the first pass ``p`` (in place); the views used
+    ``(C, n)``, the points withheld ``(n,)`` and the noise scale ``σ (points,)`` px."""
+    used = p.weights > 0
+    C, n = used.shape
+    med, q = _o.chi2_tables(C, float(consistency_sd))
+    k = used.sum(axis=0)
+    ssr = np.where(np.isfinite(p.X[0]), p.ssr, np.nan)
+    max_e2 = float(max_reprojection_px) ** 2
+    # no point within the cap: the cap is taken for consistency_sd noise scales
+    s2 = _o.noise_scale2(np.where(p.worst <= max_e2, ssr, np.nan), k, med, n_points,
+                         max_e2 / float(consistency_sd) ** 2)
+    repaired, withheld = _o.reject(ra, p.x, p.y, p.metric, p.weights, used, p.X, p.info,
+                                   np.tile(s2, n // n_points), q,
+                                   max_e2, min_cameras,
+                                   float(consistency_sd) ** 2, ssr, p.worst)
+    if repaired.size:
+        r = repaired
+        e2 = _k.residuals(ra, p.X[:, r], p.x[:, r], p.y[:, r], _o._columns(p.metric, r))
+        p.sq[r] = np.where(used[:, r], e2, 0.0).sum(axis=0)
+    return used, withheld, np.sqrt(s2)
 
 
 # -- public API --------------------------------------------------------------------------------
-def _check(keypoints, rig, min_cameras, max_reprojection_px, noise_px) -> CameraRig:
+def _check(keypoints, rig, min_cameras, max_reprojection_px, consistency_sd,
+           noise_px) -> CameraRig:
     if not isinstance(keypoints, Keypoints2D):
         raise InvalidInput(f"expected Keypoints2D, got {type(keypoints).__name__}",
                            source=_SOURCE, field="keypoints")
@@ -230,6 +227,10 @@ def _check(keypoints, rig, min_cameras, max_reprojection_px, noise_px) -> Camera
                                                 and max_reprojection_px > 0):
         raise InvalidInput(f"expected None or a number > 0, got {max_reprojection_px!r}",
                            source=_SOURCE, field="max_reprojection_px")
+    if isinstance(consistency_sd, bool) or not (np.isfinite(consistency_sd)
+                                                and consistency_sd > 0):
+        raise InvalidInput(f"expected a number > 0, got {consistency_sd!r}",
+                           source=_SOURCE, field="consistency_sd")
     if not (np.isfinite(noise_px) and noise_px > 0):
         raise InvalidInput(f"expected a number > 0, got {noise_px!r}",
                            source=_SOURCE, field="noise_px")
@@ -238,7 +239,7 @@ def _check(keypoints, rig, min_cameras, max_reprojection_px, noise_px) -> Camera
 
 def triangulate(keypoints: Keypoints2D, rig: CameraRig, *, min_cameras: int = 2,
                 confidence_weighting: bool = True, max_reprojection_px: float | None = None,
-                noise_px: float = 1.0) -> Triangulation:
+                consistency_sd: float = 4.0, noise_px: float = 1.0) -> Triangulation:
     """Triangulate 2D keypoints seen by a calibrated rig into 3D trajectories.
 
     Parameters
@@ -256,16 +257,23 @@ def triangulate(keypoints: Keypoints2D, rig: CameraRig, *, min_cameras: int = 2,
         weights and the covariance weights are proportional to it); views of confidence
         0 are dropped.  Otherwise every detected view counts equally.
     max_reprojection_px
-        Outlier-camera rejection, off when ``None``.  A point all of whose views
-        reproject within this many pixels of the solution from every view keeps them
-        all.  For the others, with three or more cameras, the views are first chosen by
-        consensus over every camera pair (the pair with the most views reprojecting
-        within the threshold); then the view with the largest reprojection error is
-        dropped and the point re-solved while that error exceeds the threshold and
-        more than ``min_cameras`` views remain.  An error along the epipolar lines of
-        the remaining views cannot be seen: a two-view point is never repaired, nor a
-        three-view one whose bad view is off along the epipolar lines of both pairs it
-        forms.
+        Outlier-view rejection, off when ``None``; otherwise no view used lies farther
+        than this many pixels from the solution's projection.  The rejection also
+        measures each keypoint's detection noise over the frames (robustly: the median
+        of its normalised residuals) and tests a point's views against it (see
+        ``consistency_sd``).  A point whose views disagree is re-solved without each of
+        them in turn, keeping the best, while more than ``min_cameras`` views remain;
+        a point no subset of which agrees, or whose best and runner-up exclusions
+        explain the views about equally well, is withheld (NaN, ``withheld``).  A
+        two-view point whose views disagree is withheld; one error along the epipolar
+        lines cannot be seen by two views, nor by three whose epipolar lines run alike.
+    consistency_sd
+        How far the views of a point may disagree, in standard deviations of the
+        measured noise: their weighted squared residuals, a χ² with ``2k − 3`` degrees
+        of freedom for ``k`` views, are tested at the two-sided normal tail beyond this
+        (4: 6e-5, one clean point in 16 000 re-solved).  The runner-up exclusion is
+        "about equally good" within ``consistency_sd²`` in the same units (a
+        likelihood ratio below ``exp(consistency_sd² / 2)``).
     noise_px
         Standard deviation of the detection noise per image coordinate, in pixels, of
         a view of confidence 1; scales ``covariance_m2``.
@@ -273,33 +281,58 @@ def triangulate(keypoints: Keypoints2D, rig: CameraRig, *, min_cameras: int = 2,
     Returns
     -------
     Triangulation
-        ``motion`` ``(frames, points, 3)`` in the world frame, ``reprojection_px`` and
-        ``n_cameras`` ``(frames, points)``, ``cameras_used`` ``(cameras, frames,
-        points)``, ``covariance_m2`` ``(frames, points, 3, 3)``.
+        ``motion`` ``(frames, points, 3)`` in the world frame, ``reprojection_px``,
+        ``n_cameras`` and ``withheld`` ``(frames, points)``, ``cameras_used``
+        ``(cameras, frames, points)``, ``covariance_m2`` ``(frames, points, 3, 3)``,
+        ``noise_sd_px`` ``(points,)``.
 
     Raises
     ------
     InvalidInput
         Naming the field: ``keypoints``, ``rig``, ``cameras`` (count mismatch),
-        ``camera_names``, ``min_cameras``, ``max_reprojection_px`` or ``noise_px``.
+        ``camera_names``, ``min_cameras``, ``max_reprojection_px``,
+        ``consistency_sd`` or ``noise_px``.
+
+    Notes
+    -----
+    The pixel residuals are computed through the lens derivative at each detection,
+    exact to first order in the residual (see :func:`._triangulate_kernels.residuals`).
+    The noise is assumed Gaussian, independent between views and of one scale per
+    keypoint over the trial (scaled by ``1 / √confidence`` per view); a keypoint seen
+    in fewer than 20 frames takes the scale pooled over all keypoints.
     """
-    rig = _check(keypoints, rig, min_cameras, max_reprojection_px, noise_px)
+    rig = _check(keypoints, rig, min_cameras, max_reprojection_px, consistency_sd, noise_px)
     C, F, N = keypoints.xy.shape[:3]
     n = F * N
     uv = keypoints.xy.reshape(C, n, 2)
     conf = keypoints.confidence.reshape(C, n)
     ra = _rig_arrays(rig)
-    out = (np.empty((n, 3)), np.empty(n), np.empty(n, dtype=int), np.empty((C, n), dtype=bool),
-           np.empty((n, 3, 3)))
+    reject = max_reprojection_px is not None
+    p = _Pass.empty(ra, n, reject)
     step = max(256, _BLOCK // C)
     for i in range(0, n, step):
-        _block(out, slice(i, i + step), ra, uv, conf, confidence_weighting,
-               max_reprojection_px, min_cameras, float(noise_px) ** 2)
-    positions, rms, n_used, used, cov = out
-    motion = Motion(positions.reshape(F, N, 3), keypoints.names, keypoints.rate_hz, "world",
+        _first_pass(p, slice(i, i + step), ra, uv, conf, confidence_weighting)
+    if reject:
+        used, withheld, noise_sd = _outliers(p, ra, N, max_reprojection_px, consistency_sd,
+                                             min_cameras)
+    else:
+        used, withheld, noise_sd = p.weights > 0, np.zeros(n, dtype=bool), np.full(N, np.nan)
+    X = p.X
+    n_used = used.sum(axis=0)
+    X[:, (n_used < min_cameras) | withheld] = np.nan
+    used &= np.isfinite(X[0])
+    n_used = used.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(p.sq / n_used)
+    rms[n_used == 0] = np.nan
+    cov = _k.covariance(p.info, X, float(noise_px) ** 2 * ra.s ** 2)
+    X *= ra.s
+    X += ra.c0[:, None]
+    motion = Motion(X.T.reshape(F, N, 3), keypoints.names, keypoints.rate_hz, "world",
                     keypoints.t0_s)
     return Triangulation(motion, rms.reshape(F, N), n_used.reshape(F, N),
-                         used.reshape(C, F, N), cov.reshape(F, N, 3, 3))
+                         used.reshape(C, F, N), cov.reshape(F, N, 3, 3),
+                         withheld.reshape(F, N), noise_sd)
 
 
 def stereo_triangulation(xL: np.ndarray, xR: np.ndarray, om: np.ndarray, T: np.ndarray,
