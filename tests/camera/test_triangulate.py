@@ -93,6 +93,75 @@ def test_outlier_camera_is_rejected(motion, n, axis, views):
     assert np.nanmax(result.reprojection_px[redundant]) < 3.0
 
 
+def moved(kp: Keypoints2D, share: float, seed: int) -> tuple[Keypoints2D, np.ndarray]:
+    """``share`` of the detected views moved 20–40 px in a random direction (the bench's
+    ``outliers`` scene), and which ``(cameras, frames, points)``."""
+    g = np.random.default_rng(seed)
+    xy = kp.xy.copy()
+    hit = np.isfinite(xy[..., 0]) & (g.random(xy.shape[:3]) < share)
+    angle = g.uniform(0, 2 * np.pi, hit.sum())
+    xy[hit] += g.uniform(20, 40, hit.sum())[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    return Keypoints2D(xy, kp.confidence, kp.names, kp.rate_hz, kp.camera_names), hit
+
+
+@pytest.mark.parametrize("seed", [3, 5])
+def test_scattered_outlier_views_are_the_ones_rejected(motion, seed):
+    # 5 % of the views moved 20–40 px (≈ 550 views).  Where one view of a point seen by
+    # three or more is moved, that view, and only it, is left out (recall and precision
+    # measured 1.0), and the point is back at the clean level: measured 1.3 × the clean
+    # RMSE of the same points (one view fewer), 1.02 × over every point of ≥ 3 views.
+    cams = rig(4)
+    kp = view(motion, cams, 0.3)
+    bad, hit = moved(kp, 0.05, seed)
+    result = triangulate(bad, cams, max_reprojection_px=3.0, noise_px=0.3)
+    clean = triangulate(kp, cams, noise_px=0.3)
+    views = np.isfinite(kp.xy[..., 0]).sum(axis=0)
+    dropped = ~result.cameras_used & np.isfinite(kp.xy[..., 0]) & (views >= 2) \
+        & ~result.withheld
+    repairable = (hit.sum(axis=0) == 1) & (views >= 3)
+    assert repairable.sum() > 300
+    assert (hit & dropped)[:, repairable].sum() >= 0.98 * hit[:, repairable].sum()  # recall
+    assert (hit & dropped).sum() >= 0.98 * dropped.sum()                          # precision
+    assert result.noise_sd_px == pytest.approx(np.full(40, 0.3), rel=0.25)
+
+    def rmse(r, where):
+        return np.sqrt(np.nanmean(errors_m(r, motion)[where] ** 2))
+
+    assert rmse(result, repairable) < 1.5 * rmse(clean, repairable)
+    assert rmse(result, views >= 3) < 1.1 * rmse(clean, views >= 3)
+    assert rmse(triangulate(bad, cams), views >= 3) > 5 * rmse(clean, views >= 3)
+    w = result.withheld
+    assert 0 < w.sum() < 0.03 * (views >= 2).sum()           # measured 36 and 23 of 2369
+    assert np.isnan(result.motion.positions[w]).all() and (result.n_cameras[w] == 0).all()
+    assert (hit.sum(axis=0)[w] >= 1).all()                   # only points with a moved view
+
+
+def test_rejection_leaves_clean_views_alone(motion):
+    # No view moved: the χ² test at 4 standard deviations re-solves about one clean point
+    # in 16 000, and none of these 2369 loses a view; the result is the plain one.
+    cams = rig(4)
+    kp = view(motion, cams, 0.3)
+    result = triangulate(kp, cams, max_reprojection_px=3.0, noise_px=0.3)
+    plain = triangulate(kp, cams, noise_px=0.3)
+    np.testing.assert_array_equal(result.cameras_used, plain.cameras_used)
+    assert not result.withheld.any() and not plain.withheld.any()
+    np.testing.assert_allclose(result.motion.positions, plain.motion.positions, atol=1e-12)
+    assert np.isnan(plain.noise_sd_px).all()
+    assert result.noise_sd_px == pytest.approx(np.full(40, 0.3), rel=0.25)
+
+
+def test_a_camera_wrong_in_every_frame_does_not_inflate_the_noise(motion):
+    # The noise scale is measured on the points whose views all lie within the cap, so a
+    # camera moved 50 px everywhere leaves it at the detection noise, not at 20 px.
+    cams = rig(4)
+    kp = view(motion, cams, 0.3)
+    xy = kp.xy.copy()
+    xy[1, ..., 1] += 50.0
+    bad = Keypoints2D(xy, kp.confidence, kp.names, kp.rate_hz, kp.camera_names)
+    result = triangulate(bad, cams, max_reprojection_px=3.0)
+    assert np.median(result.noise_sd_px) == pytest.approx(0.3, rel=0.25)
+
+
 def test_points_seen_by_one_camera_are_nan(motion):
     cams = rig(2)
     kp = view(motion, cams, 0.0)
@@ -261,6 +330,7 @@ def test_invalid_inputs_name_the_field(motion):
              ((kp, CameraRig((cams[0].with_pose(cams[0].R, cams[0].t), ))), {}, "cameras"),
              ((kp, cams), {"min_cameras": 1}, "min_cameras"),
              ((kp, cams), {"max_reprojection_px": -1.0}, "max_reprojection_px"),
+             ((kp, cams), {"consistency_sd": 0.0}, "consistency_sd"),
              ((kp, cams), {"noise_px": 0.0}, "noise_px")]
     for args, kw, field in cases:
         with pytest.raises(InvalidInput) as exc:
