@@ -12,8 +12,12 @@ triangulated among those seen by two or more cameras), the share of those points
 triangulated and the median reprojection error (px, its own definition):
 
 - ``triangulate``: gaitscope's full call (undistortion, two-pass weighted DLT,
-  outlier-camera rejection at 3 px, reprojection errors, covariance); median of
-  ``reprojection_px`` (RMS over the views used).  Also without rejection.
+  outlier-view rejection: the noise measured per keypoint, a χ² test of each point's
+  views against it and a 3 px cap, the worst view left out and re-solved, points whose
+  views cannot be reconciled withheld; reprojection errors, covariance); median of
+  ``reprojection_px`` (RMS over the views used).  Also without rejection.  In the
+  ``outliers`` scene it also prints the recall and precision of the moved views among
+  those it left out.
 - aniposelib's ``CameraGroup.triangulate(points, undistort=True)`` (JAX, vmapped
   SVD DLT, no outlier rejection), timed after a JIT warm-up on the same array, best of
   several; median of ``CameraGroup.reprojection_error(p3d, p2d, mean=True)`` (mean
@@ -126,11 +130,13 @@ def scene(frames: int, cameras: int, outliers: bool):
         angle = g.uniform(0, 2 * np.pi, hit.sum())
         xy[hit] += g.uniform(20, 40, hit.sum())[:, None] * np.c_[np.cos(angle), np.sin(angle)]
         kp = Keypoints2D(xy, kp.confidence, kp.names, kp.rate_hz, kp.camera_names)
-    return motion, rig, kp
+    else:
+        hit = np.zeros(kp.xy.shape[:3], dtype=bool)
+    return motion, rig, kp, hit
 
 
 def run_scene(name: str, args, group_factory) -> None:
-    motion, rig, kp = scene(args.frames, args.cameras, name == "outliers")
+    motion, rig, kp, hit = scene(args.frames, args.cameras, name == "outliers")
     C = kp.n_cameras
     uv = kp.xy.reshape(C, -1, 2)
     conf = kp.confidence.reshape(C, -1)
@@ -176,6 +182,16 @@ def run_scene(name: str, args, group_factory) -> None:
     t = time.perf_counter() - t
     rows.append((f"Pose2Sim-like loop (re-implemented, {m} pts)", m / t, *score(X, reproj)))
 
+    if hit.any():
+        seen = np.isfinite(kp.xy[..., 0])
+        left_out = seen & ~res.cameras_used & (seen.sum(axis=0) >= 2) & ~res.withheld
+        one = (hit.sum(axis=0) == 1) & (seen.sum(axis=0) >= 3)
+        print(f"moved views left out (recall): {(hit & left_out).sum() / hit.sum():.3f} "
+              f"(of those in points with ≥ 3 views and one moved: "
+              f"{(hit & left_out)[:, one].sum() / hit[:, one].sum():.3f}); "
+              f"views left out that were moved (precision): "
+              f"{(hit & left_out).sum() / max(left_out.sum(), 1):.3f}; "
+              f"points withheld: {res.withheld.sum()}")
     print(f"{'method':48s} {'points/s':>11s} {'ours ×':>7s} {'RMSE mm':>8s} "
           f"{f'@{m} pts':>9s} {'done %':>7s} {'med px':>7s}")
     for label, rate, rmse, rmse_m, done, med in rows:
