@@ -13,14 +13,19 @@ Zisserman, *Multiple View Geometry*, §5.1.3).  Hence:
   wrong in every frame not at all (the cap is assumed several noise scales wide, so
   that it truncates the clean residuals negligibly);
 - a point's views are **consistent** when ``S ≤ σ² q(2k − 3)``, ``q`` the χ² quantile
-  of the chosen tail, and no view is beyond the pixel cap;
+  of the chosen tail, and no view is beyond the pixel cap.  Where the cap is narrower
+  than ``sd`` noise scales (``sd`` the tail in standard deviations) it would cut into
+  the clean residuals: that keypoint's scale is then measured on all its points and
+  its cap widened to ``sd · σ`` (the detections are noisier than the cap assumes);
 - an inconsistent point with more than ``min_cameras`` views is re-solved without each
   of its views in turn (**leave one out**); the exclusion with the smallest ``S`` wins,
   and the search repeats on the remaining views while they are still inconsistent;
 - the point is **withheld** (NaN) when no subset of at least ``min_cameras`` views is
-  consistent, or when the runner-up exclusion is consistent too and explains the data
-  almost as well (``ΔS < σ² · sd²``, a likelihood ratio below ``exp(sd² / 2)``): the
-  views then cannot say which one is wrong.  A two-view point is never repaired: one
+  consistent, or, for a point of three views, when the runner-up exclusion is
+  consistent too and explains the data almost as well (``ΔS < σ² · sd²``, a likelihood
+  ratio below ``exp(sd² / 2)``): its views then cannot say which one is wrong (with
+  four views or more the best exclusion is kept, the three or more views left
+  agreeing; see :func:`_best_deletion`).  A two-view point is never repaired: one
   error moves the point along the epipolar plane and only its component across the
   epipolar lines shows in ``S``.
 """
@@ -111,7 +116,7 @@ def _leave_out(ra, x, y, metric, weights, used, r, s2, q, max_e2, margin):
     X, info = _k.solve(ra, xs, ys, ws, ms)
     ssr, worst = weighted_ssr(_k.residuals(ra, X, xs, ys, ms), ws, keep)
     with np.errstate(invalid="ignore"):
-        ok = (ssr <= s2[pt] * q[k[pt] - r]) & (worst <= max_e2)
+        ok = (ssr <= s2[pt] * q[k[pt] - r]) & (worst <= max_e2[pt])
     S = np.full(eligible.shape, np.inf)
     S[j, pt] = np.where(np.isfinite(ssr), ssr, np.inf)
     at = np.zeros(eligible.shape, dtype=int)
@@ -180,28 +185,25 @@ def deletion_gain(ra, X, x, y, metric, weights, used, info):
     return np.where(used & np.isfinite(gain), gain, -np.inf)
 
 
-def _best_deletion(ra, x, y, metric, weights, used, X, info, ssr, s2, q, max_e2, margin):
+def _best_deletion(ra, x, y, metric, weights, used, X, info, s2, q, max_e2):
     """The points ``(C, m)`` re-solved without the view whose deletion lowers ``S`` most
     (:func:`deletion_gain`): the views left ``(C, m)``, the solution ``(3, m)`` and its
-    information ``(6, m)``, whether it is consistent ``(m,)`` and whether it is
-    ambiguous ``(m,)`` (the runner-up deletion, scored, is consistent and within
-    ``margin · σ²``)."""
+    information ``(6, m)``, and whether it is consistent ``(m,)``.
+
+    No ambiguity test here: the views left are three or more and agree; a runner-up
+    deletion that would agree too means the point was only marginally inconsistent, and
+    its estimate is assumed to lie within the noise of this one.
+    """
     m = used.shape[1]
-    cols = np.arange(m)
     gain = deletion_gain(ra, X, x, y, metric, weights, used, info)
-    best = np.argmax(gain, axis=0)
     keep = used.copy()
-    keep[best, cols] = False
-    gain[best, cols] = -np.inf
-    runner_up = ssr - gain.max(axis=0)
+    keep[np.argmax(gain, axis=0), np.arange(m)] = False
     w = np.where(keep, weights, 0.0)
     X, info = _k.solve(ra, x, y, w, metric)
     s, worst = weighted_ssr(_k.residuals(ra, X, x, y, metric), w, keep)
-    limit = s2 * q[keep.sum(axis=0)]
     with np.errstate(invalid="ignore"):
-        ok = (s <= limit) & (worst <= max_e2)
-        ambiguous = ok & (runner_up <= limit) & (runner_up - s < margin * s2)
-    return keep, X, info, ok, ambiguous
+        ok = (s <= s2 * q[keep.sum(axis=0)]) & (worst <= max_e2)
+    return keep, X, info, ok
 
 
 def reject(ra, x, y, metric, weights, used, X, info, s2, q, max_e2, min_cameras, margin,
@@ -212,16 +214,16 @@ def reject(ra, x, y, metric, weights, used, X, info, s2, q, max_e2, min_cameras,
     ``x, y`` the undistorted detections and ``metric`` their pixel metric; ``weights``
     the confidences (0: not used); ``ssr`` and ``worst`` ``(n,)`` the weighted sum and
     the largest of the squared pixel residuals of ``X``; ``s2 (n,)`` the noise scale of
-    each point, ``q`` the χ² quantiles by view count, ``max_e2`` the squared pixel cap,
+    each point, ``q`` the χ² quantiles by view count, ``max_e2 (n,)`` the squared pixel cap,
     ``margin`` the ambiguity margin in units of ``σ²``.  An inconsistent point of four
     views or more first loses the view whose deletion lowers ``S`` most (scored for
     all views at once, then re-solved: the score is exact to first order, and the
-    runner-up keeps the outlier, far above the noise).  Otherwise, and for three views
-    (whose two-view subsets are told apart only at the noise level, below the score's
-    precision), the subsets are solved from the largest down (one view left out, then
-    two …), the first size with a consistent subset deciding.  Returns the indices of
-    the points whose views changed ``(r,)`` and the points withheld ``(n,)`` booleans
-    (the caller blanks them).
+    runner-up keeps the outlier, far above the noise), kept if consistent.  Otherwise,
+    and for three views (whose two-view subsets are told apart only at the noise level,
+    below the score's precision), the subsets are solved from the largest down (one
+    view left out, then two …), the first size with a consistent subset deciding.
+    Returns the indices of the points whose views changed ``(r,)`` and the points
+    withheld ``(n,)`` booleans (the caller blanks them).
     """
     k = used.sum(axis=0)
     with np.errstate(invalid="ignore"):
@@ -232,20 +234,18 @@ def reject(ra, x, y, metric, weights, used, X, info, s2, q, max_e2, min_cameras,
     four = todo[k[todo] >= 4]
     repaired = []
     if four.size:
-        sub, Xb, Ib, ok, ambiguous = _best_deletion(
+        sub, Xb, Ib, ok = _best_deletion(
             ra, x[:, four], y[:, four], _columns(metric, four), weights[:, four],
-            used[:, four], X[:, four], info[:, four], ssr[four], s2[four], q, max_e2, margin)
-        good = ok & ~ambiguous
-        done = four[good]
-        used[:, done], X[:, done], info[:, done] = sub[:, good], Xb[:, good], Ib[:, good]
-        withheld[four[ambiguous]] = True
+            used[:, four], X[:, four], info[:, four], s2[four], q, max_e2[four])
+        done = four[ok]
+        used[:, done], X[:, done], info[:, done] = sub[:, ok], Xb[:, ok], Ib[:, ok]
         repaired.append(done)
         todo = np.setdiff1d(todo, four[ok], assume_unique=True)
     r = 1
     while todo.size:
         sub, Xb, Ib, ok, ambiguous = _leave_out(
             ra, x[:, todo], y[:, todo], _columns(metric, todo), weights[:, todo],
-            used[:, todo], r, s2[todo], q, max_e2, margin)
+            used[:, todo], r, s2[todo], q, max_e2[todo], margin)
         good = ok & ~ambiguous
         done = todo[good]
         used[:, done], X[:, done], info[:, done] = sub[:, good], Xb[:, good], Ib[:, good]

@@ -185,14 +185,17 @@ def _outliers(p: _Pass, ra, n_points, max_reprojection_px, consistency_sd, min_c
     med, q = _o.chi2_tables(C, float(consistency_sd))
     k = used.sum(axis=0)
     ssr = np.where(np.isfinite(p.X[0]), p.ssr, np.nan)
-    max_e2 = float(max_reprojection_px) ** 2
+    max_e2, sd2 = float(max_reprojection_px) ** 2, float(consistency_sd) ** 2
     # no point within the cap: the cap is taken for consistency_sd noise scales
     s2 = _o.noise_scale2(np.where(p.worst <= max_e2, ssr, np.nan), k, med, n_points,
-                         max_e2 / float(consistency_sd) ** 2)
+                         max_e2 / sd2)
+    wide = max_e2 >= sd2 * s2                     # the cap truncates the noise negligibly
+    if not wide.all():
+        s2 = np.where(wide, s2, _o.noise_scale2(ssr, k, med, n_points, max_e2 / sd2))
+    cap2 = np.tile(np.maximum(max_e2, sd2 * s2), n // n_points)
     repaired, withheld = _o.reject(ra, p.x, p.y, p.metric, p.weights, used, p.X, p.info,
                                    np.tile(s2, n // n_points), q,
-                                   max_e2, min_cameras,
-                                   float(consistency_sd) ** 2, ssr, p.worst)
+                                   cap2, min_cameras, sd2, ssr, p.worst)
     if repaired.size:
         r = repaired
         e2 = _k.residuals(ra, p.X[:, r], p.x[:, r], p.y[:, r], _o._columns(p.metric, r))
@@ -260,11 +263,15 @@ def triangulate(keypoints: Keypoints2D, rig: CameraRig, *, min_cameras: int = 2,
         Outlier-view rejection, off when ``None``; otherwise no view used lies farther
         than this many pixels from the solution's projection.  The rejection also
         measures each keypoint's detection noise over the frames (robustly: the median
-        of its normalised residuals) and tests a point's views against it (see
-        ``consistency_sd``).  A point whose views disagree is re-solved without each of
-        them in turn, keeping the best, while more than ``min_cameras`` views remain;
-        a point no subset of which agrees, or whose best and runner-up exclusions
-        explain the views about equally well, is withheld (NaN, ``withheld``).  A
+        of its normalised residuals, on the points within this cap) and tests a point's
+        views against it (see ``consistency_sd``).  Where the detections are noisier
+        than the cap allows (it is narrower than ``consistency_sd`` noise scales) that
+        keypoint's noise is measured on all its points and its cap widened to
+        ``consistency_sd`` noise scales.  A point whose views disagree is re-solved
+        without each of them in turn, keeping the best, while more than
+        ``min_cameras`` views remain; a point no subset of which agrees, or a
+        three-view one whose best and runner-up exclusions explain the views about
+        equally well, is withheld (NaN, ``withheld``).  A
         two-view point whose views disagree is withheld; one error along the epipolar
         lines cannot be seen by two views, nor by three whose epipolar lines run alike.
     consistency_sd
