@@ -162,6 +162,20 @@ def test_a_camera_wrong_in_every_frame_does_not_inflate_the_noise(motion):
     assert np.median(result.noise_sd_px) == pytest.approx(0.3, rel=0.25)
 
 
+def test_detections_noisier_than_the_cap_are_measured_not_withheld(motion):
+    # 2 px of noise against a 3 px cap: a clean residual often passes the cap, so the
+    # noise is measured on all the points (2 px, not the cap-truncated value) and the
+    # cap widened to 4 noise scales; almost no clean point is withheld or loses a view.
+    cams = rig(4)
+    kp = view(motion, cams, 2.0)
+    result = triangulate(kp, cams, max_reprojection_px=3.0, noise_px=2.0)
+    assert result.noise_sd_px == pytest.approx(np.full(40, 2.0), rel=0.25)
+    seen = np.isfinite(kp.xy[..., 0])
+    two = seen.sum(axis=0) >= 2
+    assert result.withheld.sum() <= 0.005 * two.sum()
+    assert (seen & ~result.cameras_used)[:, two].sum() <= 0.005 * seen[:, two].sum()
+
+
 def test_points_seen_by_one_camera_are_nan(motion):
     cams = rig(2)
     kp = view(motion, cams, 0.0)
