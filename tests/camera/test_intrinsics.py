@@ -61,7 +61,7 @@ def assert_recovers(cal: IntrinsicCalibration, *, rel: float = 0.005, k1_abs: fl
 def test_clone_copies_the_parameters_not_the_fit(result):
     cal = IntrinsicCalibration("charuco", (7, 5), 0.03, marker_m=0.02, dictionary="DICT_5X5_50",
                                max_view_error_px=2.0, min_views=4, min_corners=6,
-                               min_sharpness_ratio=0.2, fix_k3=False, video_views=9)
+                               soft_edge_ratio=2.0, fix_k3=False, video_views=9)
     assert vars(cal.clone()) == vars(cal)
     twin = result.clone()
     assert not [k for k in vars(twin) if k.endswith("_")]
@@ -89,10 +89,15 @@ def test_checkerboard_views_recover_the_camera(result, views):
                                                                        + view.t), rtol=0.01)
 
 
-def test_a_random_image_and_a_blurred_view_are_rejected_with_reasons(result):
+def test_a_random_image_is_rejected_and_a_blurred_view_set_aside_with_reasons(result):
+    # 15 sharp views suffice, so the soft one (blurred by 3 px) is not needed
     assert set(result.rejected_views_) == {15, 16}
     assert result.rejected_views_[15] == "no board found"
-    assert result.rejected_views_[16].startswith("blurry")
+    assert result.rejected_views_[16].startswith("soft: edges")
+    assert result.views_found_ == 16 and result.soft_views_.size == 0
+    # its edges (Gaussian σ = 3 px over the rendered σ = 1 px: √10 ≈ 3.2 × as wide)
+    assert 2.0 < result.edge_ratio_[16] < 4.0
+    assert np.nanmax(result.edge_ratio_[:15]) < 1.5
 
 
 def test_a_view_with_shuffled_corners_is_rejected_after_a_first_fit(views):
@@ -184,9 +189,15 @@ def test_no_board_anywhere_raises_naming_the_source(tmp_path):
         IntrinsicCalibration().calibrate(folder)
 
 
-def test_too_few_usable_views_raises_saying_how_many(images):
-    with pytest.raises(CalibrationError, match="only 4 usable views of 5 found, need at least 6"):
-        IntrinsicCalibration().calibrate(images[:4] + [images[15]])
+def test_too_few_views_still_calibrate_with_a_warning(images):
+    cal = IntrinsicCalibration().calibrate(images[:4] + [images[15]], name="webcam")
+    assert cal.used_views_.tolist() == [0, 1, 2, 3] and cal.fixed_ == ("k3",)
+    assert_recovers(cal)                                  # fx … cy within 0.5 %, k1 ± 0.02
+    rep = calibration_report(cal)
+    assert rep["views_found"] == 4 and rep["fixed_parameters"] == ["k3"]
+    assert len(rep["warnings"]) == 1 and rep["warnings"][0].startswith(
+        "webcam: weak calibration set: 4 board views used (6 or more recommended; the "
+        "board was found in 4 of 5)")
 
 
 def test_bad_parameters_and_inputs_raise_invalid_input(images):

@@ -67,7 +67,9 @@ class RigCalibration:
         (cameras, markers, 2), ``reprojection_px``, ``scale_ratio`` (rod scale / board
         scale), ``residual_rms_m``, ``scale_applied``.
     warnings
-        Plain-language notes (high errors, poor coverage, scale disagreement).
+        Plain-language notes: each camera's (few or soft views, views that did not fit,
+        poor coverage, an uncertain focal length: :func:`~gaitscope.camera.
+        calibration_report`), then high extrinsic errors and scale disagreement.
     """
 
     rig: CameraRig
@@ -225,10 +227,7 @@ def calibrate_folder(folder: str | os.PathLike[str], *, board: str = "checkerboa
         fit = calib.clone().calibrate(source, name=name)
         intrinsics[name] = fit
         cams.append(fit.camera_)
-        rep = calibration_report(fit)
-        if rep["coverage"] < 0.5:
-            warnings.append(f"{name}: the board covered {100 * rep['coverage']:.0f} % of the "
-                            "image; distortion at the edges is extrapolated")
+        warnings.extend(calibration_report(fit)["warnings"])
     names = [c.name for c in cams]
     extrinsics = None
     shared = np.zeros((len(cams), len(cams)), dtype=int)

@@ -98,7 +98,9 @@ def simulate(
     scene: Annotated[str, typer.Option(
         help="A lab: stereo (two webcams), markerless (four cameras, 2D keypoints), rgbd "
              "(RGB-D camera on a robot), walkway (camera + pressure walkway), analysis (a "
-             "marker trial and its static), or cohort (16 subjects × 6 patterns × 8).")]
+             "marker trial and its static), cohort (16 subjects × 6 patterns × 8), or "
+             "photos (checkerboard photos of four portrait HD cameras, 7 each, some soft, "
+             "for gaitscope calibrate).")]
     = "stereo",
     out: Annotated[Path, typer.Option(help="Folder for the scene's files.")] = Path("sim_out"),
     seed: Annotated[int, typer.Option(help="Random seed: the same seed, the same output.")] = 0,
@@ -108,7 +110,7 @@ def simulate(
     repeats: Annotated[int, typer.Option(help="Cohort: repeats per pattern.")] = 8,
 ) -> None:
     """Render the digital twin's subjects into a lab's sensors, with ground truth."""
-    from gaitscope.pipelines.twin import PATTERNS, write_cohort
+    from gaitscope.pipelines.twin import PATTERNS, write_cohort, write_photos
     from gaitscope.pipelines.twin import simulate as render
 
     if scene == "cohort":
@@ -118,6 +120,14 @@ def simulate(
             write_cohort(out, subjects, repeats, seed=seed,
                          on_trial=lambda: progress.advance(task))
         console.print(Text(f"wrote {total} trials (C3D: markers, true angles, events) to {out}"))
+        return
+    if scene == "photos":
+        with console.status("rendering the calibration photos…"):
+            files = write_photos(out, seed=seed)
+        console.print(Text(f"calibration photos of four cameras (truth: "
+                           f"{out / 'calibration_truth.toml'})"))
+        for f in files:
+            console.print(Text(f"  {f}"))
         return
     with console.status(f"rendering the {scene} scene…"):
         result, files = render(scene, out, seed=seed, pattern=pattern)

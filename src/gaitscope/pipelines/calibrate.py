@@ -88,14 +88,15 @@ def _write(result: RigCalibration, out: Path, options: Mapping[str, Any]) -> lis
 def _summary(result: RigCalibration, inputs: Mapping[str, Any]) -> Summary:
     report = rig_report(result)
     table = SummaryTable(f"{inputs['folder']} — {len(result.rig)} camera(s)",
-                         ("camera", "views", "rejected", "RMS px", "fx ± px", "coverage",
-                          "position m"))
+                         ("camera", "views", "soft", "RMS px", "focal px", "± 3σ %",
+                          "coverage", "position m"))
     for name, rep in report["cameras"].items():
-        fx = rep["parameters"]["fx"]
-        table.rows.append((name, str(rep["views_used"]), str(len(rep["rejected_views"])),
-                           f"{rep['rms_px']:.3f}", f"{fx:.1f} ± {rep['uncertainty']['fx']:.1f}",
+        table.rows.append((name, f"{rep['views_used']}/{rep['views_found']}",
+                           str(len(rep["views_soft"])), f"{rep['rms_px']:.3f}",
+                           f"{rep['parameters']['fx']:.1f}",
+                           f"{rep['focal_uncertainty_pct']:.2f}",
                            f"{100 * rep['coverage']:.0f} %",
-                           ", ".join(f"{v:.3f}" for v in rep["position_m"])))
+                           ", ".join(f"{v:.2f}" for v in rep["position_m"])))
     out = Summary([table], notes=list(report["warnings"]))
     if "extrinsic" in report:
         ex = report["extrinsic"]

@@ -7,6 +7,8 @@ The stages never import :mod:`gaitscope.sim`; what builds data from the twin liv
 - :func:`simulate` — one lab's scene written as the lab's own files
   (``gaitscope simulate --scene NAME``), and :func:`write_cohort` — seed 001's
   recognition cohort as named C3D files (``--scene cohort``);
+- :func:`write_photos` — real-like checkerboard photos of a rig of portrait HD cameras
+  (:func:`gaitscope.sim.photos.photo_lab`) as a calibration folder (``--scene photos``);
 - :func:`cohort_walk` — one subject's walk and static trial of the twin cohort, generated
   where a batch runs it (``gaitscope batch analyze --twin N``);
 - :func:`twin_datasets` — the GT and EST feature sets of the cohort (seed 001 §III.A);
@@ -34,13 +36,14 @@ from gaitscope.sim.cameras import diagonal_rig
 from gaitscope.sim.cohort import cohort
 from gaitscope.sim.detector import detect_keypoints
 from gaitscope.sim.patterns import PATTERNS
+from gaitscope.sim.photos import photo_lab, write_photo_lab
 from gaitscope.sim.scenes import SCENES, make_scene, write_scene
 from gaitscope.sim.subject_walk import static_trial
 
 if TYPE_CHECKING:                                 # the [ml] extra, imported on use
     from gaitscope.classify.dataset import GaitDataset
 
-__all__ = ["PATTERNS", "SCENE_OPTIONS", "simulate", "write_cohort", "cohort_walk",
+__all__ = ["PATTERNS", "SCENE_OPTIONS", "simulate", "write_cohort", "write_photos", "cohort_walk",
            "EST_PIPELINE", "twin_est_motion", "twin_datasets"]
 
 SCENE_OPTIONS: dict[str, dict[str, Any]] = {
@@ -86,6 +89,14 @@ def write_cohort(out: str | os.PathLike[str], n_subjects: int = 16, repeats: int
         if on_trial is not None:
             on_trial()
     return files
+
+
+def write_photos(out: str | os.PathLike[str], *, seed: int = 0, **options: Any) -> list[Path]:
+    """Real-like calibration photos (:func:`~gaitscope.sim.photos.photo_lab` with
+    ``options``) written into ``out`` (:func:`~gaitscope.sim.photos.write_photo_lab`):
+    ``calibration/`` for ``gaitscope calibrate`` (a 4 × 7 board of 60 mm squares), the
+    true rig and each photo's truth beside it; returns the files."""
+    return write_photo_lab(photo_lab(seed=seed, **options), out)
 
 
 def cohort_walk(twin: Mapping[str, Any]) -> dict[str, Trial]:
