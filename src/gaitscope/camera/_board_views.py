@@ -2,9 +2,11 @@
 sharp it is (for :class:`~gaitscope.camera.IntrinsicCalibration`).
 
 Corners: a checkerboard is searched with ``cv2.findChessboardCorners`` (fast on sharp
-images; without ``CALIB_CB_FAST_CHECK``, which turns away strongly tilted boards), then
+images, and with ``CALIB_CB_FAST_CHECK`` quick to give up on an image without the
+board: ~0.01 s where a full search takes ~3 s on a 360 × 640 image), then
 ``cv2.findChessboardCornersSB`` with ``CALIB_CB_ACCURACY`` (robust on soft, noisy and
-JPEG images: it finds a 9 × 6 board blurred by σ = 3 px that plain SB misses),
+JPEG images: it finds a 9 × 6 board blurred by σ = 3 px that plain SB misses, and the
+strongly tilted soft boards that the fast check turns away),
 on the image reduced to at most :data:`SEARCH_SIDE_PX` on its long side (an HD image's
 search is ~30 × faster there, and a failed one does not take minutes); where the board
 is too small for that, SB searches the full image.  Every board's corners are then
@@ -44,7 +46,7 @@ SEARCH_SIDE_PX = 960
 """Longest image side the board is first searched at, pixels."""
 
 _SUBPIX = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 100, 1e-5)
-_CLASSIC = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+_CLASSIC = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
 _WINDOW_FRACTION = 0.4
 _WINDOW_PX = (3, 20)
 

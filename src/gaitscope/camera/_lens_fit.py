@@ -39,7 +39,8 @@ def fit_views(views: list[BoardDetection], size: tuple[int, int], label: str,
     Returns
     -------
     tuple
-        ``(rms_px, K (3, 3), dist (5,), rvecs, tvecs, sd (9,), per_view_error_px (n,))``.
+        ``(rms_px, K (3, 3), dist (5,), rvecs, tvecs, sd (9,), per_view_error_px (n,))``;
+        where ``fy`` is held to ``fx``, both share the focal length's SD.
 
     Raises
     ------
@@ -61,7 +62,9 @@ def fit_views(views: list[BoardDetection], size: tuple[int, int], label: str,
         raise CalibrationError(f"{label}: OpenCV calibration failed "
                                f"({str(exc).strip()[:200]})") from None
     dist = np.asarray(dist, float).reshape(-1)[:5]
-    sd = np.asarray(sdi, float).reshape(-1)[:9]
+    sd = np.asarray(sdi, float).reshape(-1)[:9].copy()
+    if "fy" in fixed:         # fx = fy: OpenCV fits fy and reports its SD there alone
+        sd[0] = sd[1] = max(sd[0], sd[1])
     if not (np.isfinite(K).all() and np.isfinite(dist).all() and np.isfinite(rms)):
         raise CalibrationError(f"{label}: the fit diverged (non-finite parameters)")
     return rms, K, dist, rvecs, tvecs, sd, np.asarray(pve, float).reshape(-1)

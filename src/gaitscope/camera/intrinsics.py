@@ -157,7 +157,8 @@ class IntrinsicCalibration:
             (n,)`` (width of each view's board edges, NaN without a board),
             ``soft_views_`` (the used views that are soft), ``fixed_`` (the
             parameters held fixed, :func:`fixed_parameters`), ``uncertainty_``
-            (parameter → ± 3 σ, 0 when fixed), ``corners_px_`` (per used view,
+            (parameter → ± 3 σ; 0 when fixed, fy tied to fx sharing its ±),
+            ``corners_px_`` (per used view,
             ``(k, 2)``), ``board_R_ (n_used, 3, 3)`` and ``board_t_m_ (n_used, 3)``.
 
         Raises
@@ -418,7 +419,8 @@ class IntrinsicCalibration:
         self.soft_views_ = np.array([i for i in pool if i in soft], dtype=int)
         self.edge_ratio_ = ratio
         self.fixed_ = fixed
-        self.uncertainty_ = {k: 0.0 if k in fixed else float(UNCERTAINTY_SIGMAS * v)
+        self.uncertainty_ = {k: 0.0 if k in fixed and k != "fy"
+                             else float(UNCERTAINTY_SIGMAS * v)
                              for k, v in zip(PARAMETER_NAMES, sd, strict=True)}
         self.corners_px_ = [detections[i].corners_px for i in pool]
         self.board_R_ = np.stack([cv2.Rodrigues(r)[0] for r in rvecs])
