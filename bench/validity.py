@@ -31,7 +31,8 @@ DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 CLI = [sys.executable, "-m", "gaitscope"]
 PATTERNS = ("normal", "in_toeing", "out_toeing", "drop_foot", "supination", "pronation")
 STATIC_OF = {"PiG_Motion-FlatFoot-Hole.c3d": "PiG_Calibration-FlatFoot-Hole.c3d",
-             "PiG_Motion-FlatFoot-One.c3d": "PiG_Calibration-FlatFoot-Hole.c3d"}
+             "PiG_Motion-FlatFoot-One.c3d": "PiG_Calibration-FlatFoot-Hole.c3d",
+             "subject01_walk1.trc": "subject01_static.trc"}
 
 
 def _run(args: list[str]) -> tuple[int, str]:

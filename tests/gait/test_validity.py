@@ -156,3 +156,18 @@ def test_a_static_trial_is_no_gait():
                                                 "PiG_Calibration-FlatFoot-Hole.c3d")))
     assert a.gait.mode == "none" and a.gait.reason
     assert np.isnan(a.parameters.speed_m_s) and not a.cycles.get("L", (np.zeros(0),))[0].size
+
+
+def test_opencap_walk_is_measured_on_its_video_keypoints():
+    """OpenCap exports video keypoints and augmented markers; the markers drive the
+    model, the keypoints the events, which keep walking's order (both feet down between
+    one foot's toe off and the other's heel strike): every step and stride is measured."""
+    a = analyze_trial(io.read_trial(shared_file("opencap", "walk.trc")))
+    assert "plug-in-gait" in a.model and a.gait.mode == "overground"
+    assert a.withheld == {}
+    p = a.parameters.as_dict()
+    assert 100 < p["cadence_steps_min"] < 125
+    assert p["speed_m_s"] == pytest.approx(1.37, abs=0.07)     # 1.55 m stride / 1.1 s
+    for s in "LR":
+        assert 52 < p[f"stance_pct_{s}_mean"] < 68
+        assert 8 < p[f"double_support_pct_{s}_mean"] < 25

@@ -161,9 +161,31 @@ def _has_events(events: Events | None) -> bool:
     return events is not None and bool(len(events.select(kind="heel_strike")))
 
 
-def _events(trial: Trial, source: str) -> tuple[Events, str, dict[str, float]]:
+_KEYPOINT_FEET = ("lheel", "rheel", "lbigtoe", "rbigtoe")
+"""A video pose detector's foot keypoints (OpenPose BODY_25, OpenCap), lower case."""
+
+
+def _detected_feet(trial: Trial) -> Trial | None:
+    """The trial as joint centres when it holds a video detector's foot keypoints beside
+    markers (OpenCap exports both), else ``None``.
+
+    Events are then detected on the keypoints: they are what the cameras measured,
+    where OpenCap's augmented markers are inferred from them by a network, smoothed,
+    with a calcaneus marker above and behind the heel whose lowest point comes after
+    contact — on OpenCap's example walk the events on the augmented markers put a toe
+    off before the other foot's heel strike (no double support), on the keypoints
+    they keep walking's order.
+    """
+    lower = {n.lower() for n in trial.motion.names}
+    return _joint_centres(trial)[0] if all(k in lower for k in _KEYPOINT_FEET) else None
+
+
+def _events(trial: Trial, source: str, detected_on: Trial | None = None
+            ) -> tuple[Events, str, dict[str, float]]:
     """The events the analysis uses (``source``: :data:`EVENT_SOURCES`), where they came
-    from (``"file"`` or ``"detected"``), and the detected against the file's."""
+    from (``"file"`` or ``"detected"``), and the detected against the file's;
+    ``detected_on``: the trial to detect them on (:func:`_detected_feet`), default
+    ``trial``."""
     if source not in EVENT_SOURCES:
         raise InvalidInput(f"expected one of {', '.join(EVENT_SOURCES)}, got {source!r}",
                            source=_SOURCE, field="events")
@@ -174,7 +196,7 @@ def _events(trial: Trial, source: str) -> tuple[Events, str, dict[str, float]]:
                            source=str(trial.meta.get("source", _SOURCE)), field="events")
     if source == "file":
         return recorded, "file", {}
-    detected = ZeniEvents().detect(trial).events_
+    detected = ZeniEvents().detect(detected_on if detected_on is not None else trial).events_
     check = _event_check(detected, recorded, trial)
     return (detected, "detected", check) if source == "detect" else (recorded, "file", check)
 
@@ -270,6 +292,7 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     withheld with their reasons (:attr:`Analysis.withheld`).
     """
     stand_in = False
+    detected_on = _detected_feet(trial)
     trial, static, fit = prepare_markers(trial, static, markers)
     if fit is None:
         trial, stand_in = _joint_centres(trial)
@@ -286,7 +309,7 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
         measurements=measurements, progression=progression)
     if stand_in:                                  # no foot points: no ankle angle
         angles = _without_ankle(angles)
-    events, events_used, check = _events(trial, events)
+    events, events_used, check = _events(trial, events, detected_on)
     out = Analysis(trial.replace(angles=angles, events=events), model, gaps_filled=filled,
                    events_used=events_used, **info)
     out.event_check = check
