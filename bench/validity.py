@@ -9,7 +9,9 @@ bounds (:data:`gaitscope.gait.validity.BOUNDS`) or when a normal twin walk loses
 - real: every C3D and TRC trial in ``../shared/data`` (statics included: they must say
   "no gait"), the Plug-in-Gait walks with their static;
 - twin: the analysis lab walking each of the six patterns, balancing on the spot and on a
-  treadmill, then every lab of the demo (stereo, markerless, RGB-D, walkway).
+  treadmill; the markerless and stereo labs walking, balancing and on a treadmill (each
+  lab's session file, run as a user runs it); then every lab of the demo (stereo,
+  markerless, RGB-D, walkway).
 
 Run: ``.venv/bin/python bench/validity.py [--quick]`` (``--quick``: no demo labs).
 """
@@ -118,6 +120,28 @@ def twin(work: Path) -> list[tuple[str, dict, dict]]:
     return out
 
 
+def labs(work: Path) -> list[tuple[str, dict, dict]]:
+    """The stereo and markerless labs, the subject walking, balancing and on a
+    treadmill: ``simulate`` the lab, write its session (``run --example``), ``run`` it."""
+    out = []
+    for lab in ("markerless", "stereo"):
+        for activity in ("walk", "balance", "treadmill"):
+            name = f"twin {lab} {activity}"
+            folder = work / f"{lab}_{activity}"
+            rendered, _ = simulate(lab, folder,
+                                   **({"activity": activity} if activity != "walk" else {}))
+            rc, text = _run(["run", "--example", lab])
+            (folder / "session.toml").write_text(text + "\n")
+            rc, text = _run(["run", str(folder / "session.toml")])
+            docs = sorted(folder.rglob("parameters.json"))
+            if rc != 0 or not docs:
+                out.append((name, {"error": text.splitlines()[-1]}, {}))
+                continue
+            out.append((name, json.loads(docs[0].read_text()),
+                        _truth(rendered.trial.meta, activity)))
+    return out
+
+
 def _truth(meta: dict, activity: str) -> dict:
     if activity == "balance":
         return {}
@@ -157,7 +181,7 @@ def main() -> int:
                 print(f"{'':6}withheld {w}")
             failures += [f"{name}: {o}" for o in outside]
         print("\ndigital twin")
-        rows = twin(work) + ([] if quick else demo(work))
+        rows = twin(work) + labs(work) + ([] if quick else demo(work))
         for name, doc, truth in rows:
             if "error" in doc:
                 print(f"{name:<44} error: {doc['error']}")
@@ -171,7 +195,7 @@ def main() -> int:
             mode = (doc.get("gait_check") or {}).get("mode")
             expected = ("none" if "balance" in name else
                         "treadmill" if "treadmill" in name else "overground")
-            if name.startswith("twin analysis") and mode != expected:
+            if name.startswith("twin ") and mode != expected:
                 failures.append(f"{name}: gait check says {mode}, truth {expected}")
             if name.startswith("twin analysis") and expected != "none" and withheld:
                 failures.append(f"{name}: a twin walk lost {len(withheld)} values")

@@ -191,3 +191,17 @@ def test_anatomy_checks_on_analytic_skeletons():
     assert anatomical_fit(low, "body25") == (1.0, 1)
     # no hip, knee or ankle: nothing to check
     assert np.isnan(anatomical_fit(np.full_like(one, np.nan), "body25")[0])
+
+
+def test_a_camera_behind_the_walker_that_sees_the_legs_still_tells_body25():
+    """The RGB-D robot's camera follows the walker from behind, close: a wrong order has
+    few checks to fail (BODY_25B ~87 % where BODY_25 fits every frame); nearly faultless
+    against four times the failures is clear enough."""
+    from gaitscope.sim.scenes import make_scene
+
+    scene = make_scene("rgbd", seed=2, moving=False, n_frames=60, image_size=(320, 240))
+    kp = scene.sensors["keypoints"]
+    people = np.concatenate([kp.xy[0], kp.confidence[0][..., None]], axis=-1)
+    choice = choose_pose_model(people)
+    assert choice.model == "body25" and choice.how == "anatomy"
+    assert choice.fit["body25"] >= 0.95 and choice.fit["body25b"] < choice.fit["body25"]

@@ -123,8 +123,10 @@ def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.
                                       kernel, mode="valid") for k in range(2)])
     fallback = p[-1] - p[0]
     if feet_m:
-        foot = np.nanmean([np.asarray(t, float)[:, :2] - np.asarray(h, float)[:, :2]
-                           for h, t in feet_m], axis=(0, 1))
+        d = np.array([np.asarray(t, float)[:, :2] - np.asarray(h, float)[:, :2]
+                      for h, t in feet_m]).reshape(-1, 2)
+        d = d[np.isfinite(d).all(axis=1)]               # feet never seen: the pelvis'
+        foot = d.mean(axis=0) if len(d) else np.full(2, np.nan)
         if np.all(np.isfinite(foot)) and np.linalg.norm(foot) > 1e-9:
             fallback = foot
     norm = np.linalg.norm(fallback)

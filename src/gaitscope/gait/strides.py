@@ -275,8 +275,10 @@ def _step(c: _Context, s: str, t: float, t_seen: bool) -> Step | None:
         reason = "a heel strike was not seen"
     elif not lo <= t - a <= hi:
         reason = f"step of {t - a:.2f} s, outside {lo:g}–{hi:g} s"
-    elif len(_inside(c.to_all[s], a, t)) != 1 or len(own) != 1:
-        reason = f"the {_SIDE[s]} foot's toe off was not seen once inside"
+    elif (n := len(_inside(c.to_all[s], a, t))) != 1:
+        reason = f"{n} toe offs of the {_SIDE[s]} foot inside (one expected)"
+    elif len(own) != 1:
+        reason = f"the {_SIDE[s]} foot's toe off was not seen"
     elif len(_inside(c.to_all[o], a, t)):
         reason = f"the {_SIDE[o]} foot lifted during the step"
     elif (d := float(np.linalg.norm(c.at(c.heel[s], t) - c.at(c.heel[s], own[0])))
@@ -373,6 +375,9 @@ def check_gait(motion: Motion, events: Events, *, seen_window_s: float = 0.04,
     if any(x.valid for x in steps):
         return GaitCheck("overground" if overground else "treadmill", tuple(strides),
                          tuple(steps), None, ratio, unseen)
+    # no step of walking: no stride is walking either, whatever its own checks said
+    strides = [x if not x.valid else replace(x, reason="no step of walking in the trial")
+               for x in strides]
     return GaitCheck("none", tuple(strides), tuple(steps), _no_gait_reason(events, steps),
                      ratio, unseen)
 

@@ -63,6 +63,26 @@ _SUFFIXES = {
 }
 
 
+_MORE = {"read_mot_table": "mot", "write_mot_table": "mot", "read_openpose_people": "openpose",
+         "read_bouguet_errors": "bouguet", "read_depth_raw": "depth",
+         "encode_depth_rgb8": "depth", "decode_depth_rgb8": "depth", "iter_frames": "video",
+         "read_frames": "video", "write_video": "video", "write_image_sequence": "video"}
+_EXPORTED = {**{f.reader: f.module for f in FORMATS.values()},
+             **{f.writer: f.module for f in FORMATS.values() if f.writer}, **_MORE}
+"""Every format's own reader and writer, ``gaitscope.io.read_trc`` …, loaded on first
+use (a format's libraries load only with it)."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTED:
+        return getattr(importlib.import_module(f"gaitscope.io.{_EXPORTED[name]}"), name)
+    raise AttributeError(f"module 'gaitscope.io' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTED})
+
+
 def _sniff_text(path: Path) -> str:
     """``pressure`` for a Tekscan-style export, else ``csv`` (for .csv / .txt files)."""
     try:

@@ -19,8 +19,10 @@ reads each candidate order against the anatomy of the people in the files:
 A detection *fits* when every check that its detected points allow passes; it counts
 when a pair of hip, knee and ankle of one leg is detected (a camera close to the floor
 may see no hip).  The model whose fit is at least ``min_fit``
-and at least ``min_margin`` above every other candidate's is chosen, and the user is
-told so; otherwise no model is chosen and the user is asked to name it.
+and at least ``min_margin`` above every other candidate's is chosen (or one nearly
+faultless, at least 95 %, while another fails at least four times as often and 10 points
+more: a camera that sees the legs alone leaves a wrong order few checks to fail), and
+the user is told so; otherwise no model is chosen and the user is asked to name it.
 
 Assumed (and the reason the checks are what they are): the people are standing or
 walking upright in cameras held upright (image y pointing down to the floor), the
@@ -227,7 +229,13 @@ def choose_pose_model(people: np.ndarray, *, model: str | None = None,
     best, others = ranked[0], ranked[1:]
     runner = max(np.nan_to_num(fit[c], nan=0.0) for c in others)
     scores = ", ".join(f"{POSE_MODEL_TITLES[c]} {_pct(fit[c])}" for c in ranked)
-    if checked < min_checked or not (fit[best] >= min_fit and fit[best] - runner >= min_margin):
+    # clear: ``min_margin`` ahead, or nearly faultless where the other fails several times
+    # as often (a close camera that sees the legs alone leaves a wrong order few checks
+    # to fail: BODY_25 100 % against BODY_25B 87 % on an RGB-D camera behind the walker)
+    clear = (fit[best] - runner >= min_margin or
+             (fit[best] >= 0.95 and fit[best] - runner >= 0.1
+              and 1 - runner >= 4 * (1 - fit[best])))
+    if checked < min_checked or not (fit[best] >= min_fit and clear):
         why = (f"too few frames ({checked}) show a leg's hip, knee or ankle to tell them apart"
                if checked < min_checked else
                f"neither keypoint order fits the frames' anatomy clearly ({scores})")
