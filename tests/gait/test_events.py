@@ -250,9 +250,13 @@ def test_treadmill_walk_events_at_the_heels_lowest():
     assert np.ptp(m["sacrum"][:, 0]) < 0.1                      # the pelvis stays put
     ev = ZeniEvents().detect(m).events_
     t, side = _alternating_strikes(ev)
-    # measured: L 0.16, R 0.65, L 1.27, R 1.88, L 2.45 s; heel at 0–6 % of its
-    # height range at each strike and 66–72 % at each toe off
-    assert len(t) == 5 and all(a != b for a, b in zip(side[:-1], side[1:], strict=True))
+    # measured: R 0.65, L 1.27, R 1.88 s; heel at 0–6 % of its height range at each
+    # strike and 66–72 % at each toe off.  The walking direction is the feet's in every
+    # frame (the pelvis does not progress); the left strikes before 0 s and at 2.43 s,
+    # 0.07 s before the end, have no falling flank to confirm them and are not given
+    # (a pelvis-velocity direction at the ends had made peaks there)
+    assert len(t) == 3 and all(a != b for a, b in zip(side[:-1], side[1:], strict=True))
+    np.testing.assert_allclose(t, [0.65, 1.27, 1.88], atol=0.03)
     assert np.all((np.diff(t) > 0.45) & (np.diff(t) < 0.7))
     frames = m.t0_s + np.arange(len(p)) / m.rate_hz
     for s in "LR":

@@ -171,3 +171,29 @@ def test_opencap_walk_is_measured_on_its_video_keypoints():
     for s in "LR":
         assert 52 < p[f"stance_pct_{s}_mean"] < 68
         assert 8 < p[f"double_support_pct_{s}_mean"] < 25
+
+
+def test_a_heel_misplaced_at_one_strike_costs_that_stride_its_length_only():
+    """A detector's swap puts the left heel 0.3 m ahead for a few frames around one heel
+    strike: that stride's heel travel no longer matches the pelvis' (same phase at both
+    ends), so its length is not used and a note says so; the others keep theirs."""
+    from gaitscope.data import Motion
+    from gaitscope.gait.parameters import spatiotemporal
+
+    trial = walk(duration_s=6.0)
+    truth = spatiotemporal(trial)
+    hs = trial.events.times(side="L", kind="heel_strike")
+    m = trial.motion
+    pos = np.array(m.positions)
+    frames = np.abs(m.times_s - hs[2]) < 0.03
+    pos[frames, m.index("heel_l"), 0] += 0.3
+    bad = trial.replace(motion=Motion(pos, m.names, m.rate_hz, t0_s=m.t0_s, frame=m.frame))
+    p = spatiotemporal(bad)
+    lengths = p.values["L"]["stride_length_m"]
+    assert np.isnan(lengths).sum() == 2              # the strides ending and starting there
+    assert sum("left stride" in n for n in p.notes) == 2
+    np.testing.assert_allclose(lengths[np.isfinite(lengths)],
+                               truth.values["L"]["stride_length_m"][np.isfinite(lengths)],
+                               atol=1e-9)
+    assert p.per_side["L"]["stride_length_m"][0] == pytest.approx(
+        truth.per_side["L"]["stride_length_m"][0], rel=0.01)

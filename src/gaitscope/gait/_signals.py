@@ -94,7 +94,11 @@ def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.
     moves (below 0.1 m/s: standing, or a treadmill) take the feet's direction when
     ``feet_m`` are given — the mean horizontal heel-to-toe vector of both feet, which
     points the way the walker faces (within the foot progression angle, 5–15° in
-    adults) — else the trial's net displacement.
+    adults) — else the trial's net displacement.  A pelvis that does not progress over
+    the trial (net below 0.1 m/s: a treadmill, standing) has no direction of its own:
+    with ``feet_m`` every frame takes the feet's (a noisy pelvis, 2D keypoints on a
+    treadmill, otherwise swings the window's mean velocity above 0.1 m/s in random
+    directions).
 
     Parameters
     ----------
@@ -121,17 +125,20 @@ def progression_xy(pelvis_m: np.ndarray, rate_hz: float, *, window_s: float = 1.
     kernel = np.ones(w) / w
     vs = np.column_stack([np.convolve(np.pad(v[:, k], (w // 2, w - 1 - w // 2), mode="edge"),
                                       kernel, mode="valid") for k in range(2)])
-    fallback = p[-1] - p[0]
+    fallback, from_feet = p[-1] - p[0], False
     if feet_m:
         d = np.array([np.asarray(t, float)[:, :2] - np.asarray(h, float)[:, :2]
                       for h, t in feet_m]).reshape(-1, 2)
         d = d[np.isfinite(d).all(axis=1)]               # feet never seen: the pelvis'
         foot = d.mean(axis=0) if len(d) else np.full(2, np.nan)
         if np.all(np.isfinite(foot)) and np.linalg.norm(foot) > 1e-9:
-            fallback = foot
+            fallback, from_feet = foot, True
     norm = np.linalg.norm(fallback)
     mean_dir = fallback / norm if norm > 1e-9 else np.array([1.0, 0.0])
     speed = np.linalg.norm(vs, axis=1)
+    net = np.linalg.norm(p[-1] - p[0]) * rate_hz / max(len(p) - 1, 1)
+    if from_feet and net < 0.1:
+        return np.tile(mean_dir, (len(p), 1))
     u = np.where(speed[:, None] > 0.1, vs / np.maximum(speed, 1e-12)[:, None], mean_dir)
     return u
 

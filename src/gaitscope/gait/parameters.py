@@ -158,30 +158,34 @@ def _seen(raw: np.ndarray, t0: float, rate: float, t: float) -> bool:
 
 def _belt_speed(pts: dict[str, np.ndarray], raw: dict[str, np.ndarray], gait: GaitCheck,
                 u: np.ndarray, t0: float, rate: float) -> float:
-    """The treadmill belt's speed: how fast the standing foot moves backwards in the
-    middle half of its single support (the other foot in the air), median over the
-    accepted strides; NaN without one."""
+    """The treadmill belt's speed: how far the standing foot's toe moves backwards over
+    its single support (the other foot in the air; 10 % trimmed at each end), over that
+    time; median over the accepted strides; NaN without one.  The toe, because the heel
+    rises and rolls forward late in single support while the forefoot stays on the belt.
+
+    A chord, not the median of the instantaneous velocity: noisy feet (2D keypoints)
+    give velocities whose median is biased low by the noise's asymmetry after
+    filtering (−9 % on the markerless twin), while the chord averages it out.
+    """
     speeds = []
+    toe = pts["toe_L"][:, :2], pts["toe_R"][:, :2]
     for st in gait.accepted_strides(phases=True):
         a, b = st.other_off_s, st.other_strike_s
-        f = np.arange(int(np.ceil((a + 0.25 * (b - a) - t0) * rate)),
-                      int(np.floor((b - 0.25 * (b - a) - t0) * rate)) + 1)
-        f = f[(f >= 1) & (f < len(u) - 1)]
-        if len(f) < 2:
+        a, b = a + 0.1 * (b - a), b - 0.1 * (b - a)
+        f = np.arange(int(np.floor((a - t0) * rate)), int(np.ceil((b - t0) * rate)) + 1)
+        if f[0] < 0 or f[-1] >= len(u) or not np.isfinite(raw[f"heel_{st.side}"][f]).all():
             continue
-        mid = 0.5 * (pts[f"heel_{st.side}"] + pts[f"toe_{st.side}"])[:, :2]
-        seen = np.isfinite(raw[f"heel_{st.side}"][f]).all(axis=1)
-        if not seen.all():
-            continue
-        v = np.einsum("fk,fk->f", (mid[f + 1] - mid[f - 1]) * 0.5 * rate, u[f])
-        speeds.append(-float(np.median(v)))
+        x = toe[0 if st.side == "L" else 1]
+        ends = _at(x, t0, rate, [a, b])
+        uu = _at(u, t0, rate, [0.5 * (a + b)])[0]
+        speeds.append(-float((ends[1] - ends[0]) @ uu) / (b - a))
     return float(np.median(speeds)) if speeds else float("nan")
 
 
 def spatiotemporal(trial: Trial, *, events: Events | None = None,
                    cutoff_hz: float | None = 12.0, gait: GaitCheck | None = None,
-                   treadmill_speed_m_s: float | None = None, validate: bool = True
-                   ) -> SpatioTemporal:
+                   treadmill_speed_m_s: float | None = None, validate: bool = True,
+                   stride_vs_pelvis: float = 0.05) -> SpatioTemporal:
     """Spatiotemporal parameters of a walking trial (definitions: module notes).
 
     Parameters
@@ -197,6 +201,11 @@ def spatiotemporal(trial: Trial, *, events: Events | None = None,
         The gait check of ``trial`` and ``events``
         (default: :func:`~gaitscope.gait.strides.check_gait`).  Only its accepted
         strides and steps are measured; with no walking found every value is NaN.
+    stride_vs_pelvis
+        Overground, a stride whose heel travel differs from the pelvis' over it by more
+        than this fraction, plus 5 cm and 15 cm per radian the walk turns over it (the
+        heel walks beside the pelvis), has no length (a heel misplaced at one of its
+        strikes: a detector's left/right swap); a note says so.
     treadmill_speed_m_s
         On a treadmill, the belt's speed; ``None``: measured from the standing foot
         (:func:`_belt_speed`).  Overground it is not used.
@@ -248,6 +257,18 @@ def spatiotemporal(trial: Trial, *, events: Events | None = None,
             if treadmill:
                 d = d + belt * T * u_all[0]
             length = float(np.linalg.norm(d))
+            if not treadmill:   # over a stride heel and pelvis travel alike (same phase)
+                chord = float(_pelvis_travel(pts["pelvis"], t0, rate, [st.start_s],
+                                             [st.end_s])[0])
+                ua, ub = _at(u_all, t0, rate, [st.start_s, st.end_s])
+                turn = abs(float(np.arctan2(ua[0] * ub[1] - ua[1] * ub[0], ua @ ub)))
+                # a heel ~0.1 m beside the pelvis walks ±0.1 m × the turn (rad) more or less
+                allowed = stride_vs_pelvis * chord + 0.05 + 0.15 * turn
+                if np.isfinite(chord) and abs(length - chord) > allowed:
+                    notes.append(f"{'left' if s == 'L' else 'right'} stride at "
+                                 f"{st.start_s:.2f} s: the heel travelled {length:.2f} m, the "
+                                 f"pelvis {chord:.2f} m; its length is not used")
+                    length = np.nan
             v["stride_time_s"].append(T)
             v["stride_length_m"].append(length)
             v["speed_m_s"].append(length / T)
@@ -314,6 +335,21 @@ def _nothing(gait: GaitCheck) -> SpatioTemporal:
                           {k: float("nan") for k in PARAMETERS}, gait)
 
 
+def _pelvis_travel(pelvis: np.ndarray, t0: float, rate: float, a: np.ndarray,
+                   b: np.ndarray) -> np.ndarray:
+    """The pelvis' horizontal travel ``(n,)`` from each ``a`` to ``b`` (seconds), each end
+    averaged over ±10 % of the span (the same phase of the sway at both ends, so a noisy
+    pelvis averages out); NaN where an end is never seen."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    p = pelvis[:, :2]
+    k = np.linspace(-0.1, 0.1, 9)[None, :]
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # an end never seen: NaN
+        ends = [np.nanmean(_at(p, t0, rate, (t[:, None] + k * (b - a)[:, None]).ravel())
+                           .reshape(len(t), k.size, 2), axis=1) for t in (a, b)]
+    return np.linalg.norm(ends[1] - ends[0], axis=1)
+
+
 def _pelvis_speed(pelvis: np.ndarray, gait: GaitCheck, t0: float, rate: float) -> float:
     """The pelvis' mean horizontal speed over the accepted strides (else steps), NaN
     without either: its travel between each stride's heel strikes over their time.
@@ -331,14 +367,7 @@ def _pelvis_speed(pelvis: np.ndarray, gait: GaitCheck, t0: float, rate: float) -
     if not spans:
         return float("nan")
     a, b = np.array(spans).T
-    p = pelvis[:, :2]
-    # each end averaged over ±10 % of the span, the same phase at both: noise averages out
-    k = np.linspace(-0.1, 0.1, 9)[None, :]
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)      # an end never seen: NaN
-        ends = [np.nanmean(_at(p, t0, rate, (t[:, None] + k * (b - a)[:, None]).ravel())
-                           .reshape(len(t), k.size, 2), axis=1) for t in (a, b)]
-    travel = np.linalg.norm(ends[1] - ends[0], axis=1)
+    travel = _pelvis_travel(pelvis, t0, rate, a, b)
     good = np.isfinite(travel)
     return float(travel[good].sum() / (b - a)[good].sum()) if good.any() else float("nan")
 

@@ -66,23 +66,23 @@ def _check_activity(activity: str) -> None:
 
 
 def _do(activity: str, walk: Trial, body: Body, rng: np.random.Generator) -> Trial:
-    """``walk`` as ``activity``: itself, on a treadmill, or the subject balancing on the
-    spot where the walk starts for as long."""
+    """``walk`` as ``activity``: itself, on a treadmill, or the subject balancing for as
+    long; the two on the spot stand where the walk is half-way, in the middle of the
+    lab's view (a one-sided camera pair sees the walk's start from one camera only)."""
+    if activity == "walk":
+        return walk
+    m = walk.motion
+    hips = [m.index(f"hip_{s}") for s in "lr"]
+    centre = np.asarray(m.positions)[m.n_frames // 2, hips, :2].mean(axis=0)
     if activity == "treadmill":
-        return on_treadmill(walk)
-    if activity == "balance":
-        m = walk.motion
+        trial = on_treadmill(walk)
+    else:
         trial = balance_trial(body, duration_s=m.n_frames / m.rate_hz, rate_hz=m.rate_hz,
                               rng=rng)
-        pelvis = [trial.motion.index(f"hip_{s}") for s in "lr"]
-        start = [walk.motion.index(f"hip_{s}") for s in "lr"]
-        shift = np.asarray(walk.motion.positions)[0, start, :2].mean(axis=0) - \
-            np.asarray(trial.motion.positions)[0, pelvis, :2].mean(axis=0)
-        pos = np.array(trial.motion.positions)
-        pos[..., :2] += shift
-        return trial.replace(motion=Motion(pos, trial.motion.names, m.rate_hz,
-                                           t0_s=m.t0_s, frame=m.frame))
-    return walk
+    pos = np.array(trial.motion.positions)
+    pos[..., :2] += centre - pos[trial.motion.n_frames // 2, hips, :2].mean(axis=0)
+    return trial.replace(motion=Motion(pos, trial.motion.names, m.rate_hz, t0_s=m.t0_s,
+                                       frame=m.frame))
 
 
 def _subject_trial(rng: np.random.Generator, pattern: str, **options: Any) -> Trial:
