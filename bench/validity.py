@@ -13,6 +13,12 @@ bounds (:data:`gaitscope.gait.validity.BOUNDS`) or when a normal twin walk loses
   lab's session file, run as a user runs it); then every lab of the demo (stereo,
   markerless, RGB-D, walkway).
 
+The twin's truth printed is the simulated walk's mean speed and cadence; a camera lab
+sees part of the walk (two strides for the one-sided webcam pair), whose own strides
+vary by a few percent around it — the demo (``gaitscope demo``) compares each lab with
+the true strides it saw.  A walking subject may get no parameter only when no whole step
+was in view (a one-sided pair on a treadmill: the far heel hidden at each strike).
+
 Run: ``.venv/bin/python bench/validity.py [--quick]`` (``--quick``: no demo labs).
 """
 
@@ -77,7 +83,7 @@ def _row(name: str, doc: dict, truth: dict | None = None) -> tuple[str, list[str
     t = ""
     if truth:
         ts, tc = truth.get("speed_m_s"), truth.get("cadence_steps_min")
-        t = (f"  truth {_fmt(ts, '.3f')} m/s {_fmt(tc, '.1f')} /min"
+        t = (f"  walk's mean {_fmt(ts, '.3f')} m/s {_fmt(tc, '.1f')} /min"
              + (f"  err {100 * (speed - ts) / ts:+.1f} % {100 * (cadence - tc) / tc:+.1f} %"
                 if speed is not None and cadence is not None and ts and tc
                 and not math.isnan(speed) and not math.isnan(cadence) else ""))
@@ -195,8 +201,12 @@ def main() -> int:
             mode = (doc.get("gait_check") or {}).get("mode")
             expected = ("none" if "balance" in name else
                         "treadmill" if "treadmill" in name else "overground")
+            in_view = "in view" in str((doc.get("gait_check") or {}).get("reason"))
             if name.startswith("twin ") and mode != expected:
-                failures.append(f"{name}: gait check says {mode}, truth {expected}")
+                if expected != "none" and mode == "none" and in_view:
+                    print(f"{'':6}walking, but no whole step in view: everything withheld")
+                else:
+                    failures.append(f"{name}: gait check says {mode}, truth {expected}")
             if name.startswith("twin analysis") and expected != "none" and withheld:
                 failures.append(f"{name}: a twin walk lost {len(withheld)} values")
     print(f"\n{time.perf_counter() - t0:.0f} s")

@@ -410,6 +410,6 @@ def _no_gait_reason(events: Events, steps: list[Step]) -> str:
                 f"{max(d):.2f} s (walking: {walking} s)")
     reason = reasons[kinds.index(common)]
     if "not seen" in reason:                 # walking, but never a whole step in view
-        return (f"{n} heel strikes, but no whole step in view ({reason}): record a longer "
-                "pass in the cameras' view")
+        return (f"{n} heel strikes, but no whole step in view ({reason}): each heel must be "
+                "seen at its strike — the walk left the cameras' view or a leg hid the other")
     return f"{n} heel strikes, but no step of walking ({reason})"
