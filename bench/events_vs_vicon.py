@@ -3,8 +3,13 @@
 Straight walks of ``../shared/data/c3d`` (the turning walk HC002D25 is reported
 separately); events within 200 ms of a trial's ends are ignored.  Prints, per file
 and detector, the median absolute error (ms) and mean signed error per kind and the
-missed / false counts, then the pooled medians.  Also the twin (normal, drop foot,
-diagonal) against its truth.  Runs in a few seconds.
+missed / false counts, then the pooled medians.  Then the truth under Vicon's events:
+the force plates (vertical force above 20 N for more than 0.3 s: foot strike and foot
+off of the foot on the plate, the side that of the nearest stored foot strike; a plate
+whose contact starts more than 30 ms from the stored strike was stepped on partly and is
+left out), against which both our refined detector and Vicon's stored events are
+scored.  Also the twin (normal, drop foot, diagonal) against its truth.  Runs in a few
+seconds.
 
     .venv/bin/python bench/events_vs_vicon.py
 """
@@ -45,6 +50,61 @@ def _row(name: str, trial, det) -> dict:
     return {"hs": hs, "to": to, "missed": sum(r.missed.values()), "false": sum(r.false.values())}
 
 
+def plate_events(trial, threshold_n: float = 20.0, min_contact_s: float = 0.3
+                 ) -> list[tuple[str, float, float]]:
+    """``(side, foot strike s, foot off s)`` of each clean contact on a force plate."""
+    a = trial.analog
+    if a is None:
+        return []
+    stored = trial.events.select(kind="heel_strike")
+    out = []
+    for k, name in enumerate(a.names):
+        if not name.lower().replace("force.", "").startswith("fz"):
+            continue
+        fz = np.asarray(a.values[:, k], float)
+        load = np.abs(fz - np.median(fz[:20])) > threshold_n
+        edges = np.flatnonzero(np.diff(load.astype(int))) + 1
+        for on, off in zip(edges[:-1], edges[1:], strict=True):
+            t_on, t_off = a.t0_s + on / a.rate_hz, a.t0_s + off / a.rate_hz
+            if not load[on] or t_off - t_on < min_contact_s or not len(stored):
+                continue
+            i = int(np.argmin(np.abs(stored.time_s - t_on)))
+            if abs(stored.time_s[i] - t_on) <= 0.03:
+                out.append((str(stored.side[i]), t_on, t_off))
+    return out
+
+
+def _nearest_ms(times: np.ndarray, t: float) -> float:
+    return float((times[np.argmin(np.abs(times - t))] - t) * 1e3) if len(times) else np.nan
+
+
+def against_plates() -> None:
+    """Refined Zeni and Vicon's stored events against the force plates."""
+    print("against the force plates (signed error, ms; foot strike / foot off):")
+    ours_all, vicon_all = [], []
+    for rel in STRAIGHT + TURNING:
+        path = C3D / rel
+        if not path.exists():
+            continue
+        trial = read_c3d(path)
+        ev = ZeniEvents().detect(trial).events_
+        for side, on, off in plate_events(trial):
+            ours = (_nearest_ms(ev.times(side=side, kind="heel_strike"), on),
+                    _nearest_ms(ev.times(side=side, kind="toe_off"), off))
+            vicon = (_nearest_ms(trial.events.times(side=side, kind="heel_strike"), on),
+                     _nearest_ms(trial.events.times(side=side, kind="toe_off"), off))
+            ours_all.append(ours)
+            vicon_all.append(vicon)
+            print(f"  {rel:<34} {side}  ours {ours[0]:+6.1f} / {ours[1]:+6.1f}   "
+                  f"Vicon's {vicon[0]:+6.1f} / {vicon[1]:+6.1f}")
+    for name, e in (("zeni refined", ours_all), ("Vicon's events", vicon_all)):
+        if e:
+            e = np.abs(np.array(e))
+            print(f"  {name:<16} foot strike median {np.median(e[:, 0]):5.1f} max "
+                  f"{e[:, 0].max():5.1f}   foot off median {np.median(e[:, 1]):5.1f} max "
+                  f"{e[:, 1].max():5.1f}  (n = {len(e)})")
+
+
 def main() -> None:
     pooled: dict[str, dict[str, list]] = {k: {"hs": [], "to": [], "missed": [], "false": []}
                                           for k in DETECTORS}
@@ -77,6 +137,7 @@ def main() -> None:
             r_hs = np.median(np.abs(hs)) / ref_hs
             r_to = np.median(np.abs(to)) / ref_to
             print(f"  ratio to the paper's Zeni: {name:<16} HS {r_hs:4.2f}  TO {r_to:4.2f}")
+    against_plates()
     print("digital twin against its truth:")
     twins = {"normal": walk(duration_s=6.0), "drop_foot": walk(duration_s=6.0,
                                                                  pattern="drop_foot"),

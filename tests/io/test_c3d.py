@@ -600,3 +600,18 @@ def test_fuzz_plausible_header(body, blocks, proc):
     section = bytearray(body.ljust(4, b"\0"))
     section[2:4] = bytes([blocks, proc])
     only_invalid_input(read_c3d, bytes(head + section), ".c3d")
+
+
+def test_a_relative_path_is_read_from_the_current_folder(tmp_path, monkeypatch):
+    """The isolated reader's worker keeps the folder it was started in: a relative path
+    given after a change of folder is the current folder's file, not the worker's."""
+    from gaitscope import io
+    from gaitscope.sim import walk
+
+    trial = walk(duration_s=1.0)
+    (tmp_path / "a").mkdir()
+    io.write(tmp_path / "a" / "walk.c3d", trial)
+    io.read(tmp_path / "a" / "walk.c3d")                  # the worker starts here
+    monkeypatch.chdir(tmp_path / "a")
+    back = io.read("walk.c3d")
+    assert back.motion.n_frames == trial.motion.n_frames

@@ -97,13 +97,14 @@ def load(path: str, *, isolate: bool, timeout_s: float = TIMEOUT_S) -> dict[str,
     """
     import ezc3d  # noqa: F401  (imported here, so the worker inherits it)
 
+    full = os.path.abspath(path)       # the worker keeps the folder it was started in
     if not isolate:
-        status, value = _payload(path)
+        status, value = _payload(full)
     elif hasattr(os, "fork"):
         with _STATE.lock:
-            status, value = _in_worker(path, timeout_s)
+            status, value = _in_worker(full, timeout_s)
     else:  # pragma: no cover - platforms without fork
-        status, value = _spawned(path, timeout_s)
+        status, value = _spawned(full, timeout_s)
     if status != "ok":
         raise InvalidInput(f"not a valid C3D file ({value})", source=path)
     return value
