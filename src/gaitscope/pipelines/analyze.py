@@ -23,6 +23,7 @@ function and write the same files beside their own.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +46,7 @@ from gaitscope.kinematics.markersets import MarkerSet, read_marker_set
 from gaitscope.kinematics.models import lower_body_angles, prepare_markers
 from gaitscope.kinematics.pig import PlugInGait
 from gaitscope.kinematics.progression import PROGRESSION_MODES
+from gaitscope.kinematics.static_check import check_static
 from gaitscope.naming import subject_of
 from gaitscope.pipelines.setup import (
     Input,
@@ -292,6 +294,8 @@ def analyze_trial(trial: Trial, static: Trial | None = None, *, flat_foot: bool 
     withheld with their reasons (:attr:`Analysis.withheld`).
     """
     stand_in = False
+    if static is not None:
+        check_static(static, trial)
     detected_on = _detected_feet(trial)
     trial, static, fit = prepare_markers(trial, static, markers)
     if fit is None:
@@ -474,9 +478,18 @@ def _event_agreement(check: Mapping[str, float], kind: str) -> str:
 
 
 # -- the set-up ----------------------------------------------------------------------------
+MEASUREMENT_RANGES_MM = {"leg_length": (300.0, 1400.0), "knee_width": (40.0, 250.0),
+                         "ankle_width": (30.0, 200.0), "inter_asis": (100.0, 500.0),
+                         "asis_trochanter": (20.0, 250.0)}
+"""What a subject's measurement can be, millimetres: a small child's to a very tall or
+heavy adult's (Plug-in Gait's measurements; leg length ASIS to medial malleolus, 0.45–0.55
+× height for 0.6–2.5 m tall; widths and depths from children to adults with obesity)."""
+
+
 def measurements_from(items: Iterable[str] | Mapping[str, float] | None) -> dict[str, float]:
     """Subject measurements from ``["leg_length_l=940", …]`` or ``{"leg_length_l":
-    940}`` (millimetres) as ``{"leg_length_l_m": 0.94, …}``."""
+    940}`` (millimetres) as ``{"leg_length_l_m": 0.94, …}``; each within
+    :data:`MEASUREMENT_RANGES_MM`."""
     pairs = list(items.items()) if isinstance(items, Mapping) else \
         [item.partition("=")[::2] for item in items or []]
     out = {}
@@ -488,9 +501,19 @@ def measurements_from(items: Iterable[str] | Mapping[str, float] | None) -> dict
         except (TypeError, ValueError):
             raise InvalidInput(f"expected NAME=MILLIMETRES, got {key}={value}",
                                source="measure", field=str(key)) from None
-        if name not in known or not 0 < mm < 1e4:
-            raise InvalidInput(f"unknown measurement, or not a length in millimetres: "
-                               f"{key}={value}; known: {', '.join(k[:-2] for k in known)}",
+        if name not in known:
+            raise InvalidInput(f"unknown measurement {key}={value}; known: "
+                               f"{', '.join(k[:-2] for k in known)}",
+                               source="measure", field=str(key))
+        base = re.sub(r"_[lr]_m$|_m$", "", name)
+        low, high = MEASUREMENT_RANGES_MM[base]
+        if not low <= mm <= high:                   # NaN fails too
+            side = {"_l_m": "left ", "_r_m": "right "}.get(name[-4:], "")
+            label = {"inter_asis": "inter-ASIS distance",
+                     "asis_trochanter": "ASIS–trochanter distance"}.get(
+                base, base.replace("_", " "))
+            raise InvalidInput(f"{key}={value}: {'an' if (side or label)[0] in 'aeiouA' else 'a'} "
+                               f"{side}{label} is {low:g}–{high:g} mm",
                                source="measure", field=str(key))
         out[name] = mm / 1000.0
     return out
@@ -580,15 +603,16 @@ SETUP = Setup(
         Option("flat_foot", "Plug-in Gait flat-foot calibration.",
                default_of(PlugInGait, "flat_foot"), bool),
         Option("marker_diameter_mm", "Marker diameter, mm (default: the file's "
-               "PROCESSING:MarkerDiameter, else 14)."),
+               "PROCESSING:MarkerDiameter, else 14).", bounds=(0.0, 100.0)),
         Option("cutoff_hz", "Low-pass the trajectories first (zero-lag Butterworth), Hz; "
-               "default: as recorded.", default_of(analyze_trial, "cutoff_hz")),
+               "default: as recorded.", default_of(analyze_trial, "cutoff_hz"),
+               bounds=(0.0, 500.0)),
         Option("fill_gaps_s", "Fill trajectory gaps up to this long (s, cubic spline) "
                "first; the frames filled per point go into parameters.json and the report.",
-               default_of(analyze_trial, "fill_gaps_s")),
+               default_of(analyze_trial, "fill_gaps_s"), bounds=(0.0, 5.0)),
         Option("treadmill_speed_m_s", "On a treadmill, the belt's speed (m/s); default: "
                "measured from the standing foot.",
-               default_of(analyze_trial, "treadmill_speed_m_s")),
+               default_of(analyze_trial, "treadmill_speed_m_s"), bounds=(0.0, 5.0)),
         Option("events", "Gait events: detect them (compared with the file's own when it "
                "has them), use the file's own, or both (the file's kept, the detected ones "
                "compared with them in the report).", default_of(analyze_trial, "events"), str,

@@ -128,7 +128,7 @@ SETUP = Setup(
         Option("inner_corners", "Inner corners of the board, COLUMNSxROWS.",
                f"{_INNER[0]}x{_INNER[1]}", str),
         Option("square_mm", "Side of a board square, mm.",
-               1000.0 * default_of(calibrate_folder, "square_m")),
+               1000.0 * default_of(calibrate_folder, "square_m"), bounds=(0.0, 1000.0)),
         Option("rod_mm", "Rod marker positions from its first, mm, comma-separated.",
                ",".join(f"{1000 * v:g}" for v in default_of(calibrate_folder,
                                                              "rod_spacing_m")), str),

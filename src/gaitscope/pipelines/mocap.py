@@ -565,17 +565,19 @@ SETUP = Setup(
               layout=("static.c3d",)),
     ),
     options=(
-        Option("rate_hz", "Frame rate of OpenPose JSON (which stores none), Hz."),
+        Option("rate_hz", "Frame rate of OpenPose JSON (which stores none), Hz.",
+               bounds=(0.0, 2000.0)),
         POSE_MODEL,
         Option("offsets_ms", "Known camera start offsets, ms, comma-separated (instead of a "
                "dropped object).", None, str),
         MEASURE,
         Option("cutoff_hz", "Low-pass before the analysis, Hz.",
-               default_of(run_mocap, "cutoff_hz")),
+               default_of(run_mocap, "cutoff_hz"), bounds=(0.0, 500.0)),
         Option("fill_gaps_s", "Fill occlusion gaps up to this long before the analysis, s.",
-               default_of(run_mocap, "fill_gaps_s")),
+               default_of(run_mocap, "fill_gaps_s"), bounds=(0.0, 5.0)),
         Option("max_reprojection_px", "Leave out a camera whose view of a point is this far "
-               "from the others', px.", default_of(run_mocap, "max_reprojection_px")),
+               "from the others', px.", default_of(run_mocap, "max_reprojection_px"),
+               bounds=(0.0, 10000.0)),
         Option("level", "Level the floor with the dropped object's gravity.",
                default_of(run_mocap, "level"), bool),
         Option("people", "OpenPose input: capture every person (associated across cameras "

@@ -253,7 +253,8 @@ def _map_summary(m: KeyframeMap, inputs: Mapping[str, Any]) -> Summary:
 
 
 _DEPTH_SCALE = Option("depth_scale", "Raw depth units per metre (1000: millimetres; "
-                      "5000: TUM).", default_of(read_rgbd_frames, "depth_scale"))
+                      "5000: TUM).", default_of(read_rgbd_frames, "depth_scale"),
+                      bounds=(0.0, 1e6))
 
 MAP_SETUP = Setup(
     name="rgbd-map",
@@ -357,7 +358,8 @@ SETUP = Setup(
               layout=("map_frames",)),
     ),
     options=(
-        Option("rate_hz", "Frame rate, Hz.", default_of(RGBDCapture, "rate_hz")),
+        Option("rate_hz", "Frame rate, Hz.", default_of(RGBDCapture, "rate_hz"),
+               bounds=(0.0, 2000.0)),
         POSE_MODEL,
         _DEPTH_SCALE,
         Option("mask", "Leave the walker out of the images the moving camera locates itself "

@@ -129,6 +129,9 @@ class Option:
         e.g. several people into sub-folders).
     path
         The value is a path (a session file gives it relative to itself).
+    bounds
+        ``(low, high)`` of a number: above ``low``, at most ``high`` (what a lab can
+        mean by it; e.g. a cut-off frequency above 0); ``None``: any.
     """
 
     name: str
@@ -140,6 +143,7 @@ class Option:
     choices: tuple[str, ...] = ()
     batch: bool = True
     path: bool = False
+    bounds: tuple[float, float] | None = None
 
     def check(self, value: Any, source: str) -> Any:
         """``value`` (from the command line, a session file or a batch) as this option's
@@ -168,6 +172,11 @@ class Option:
         if self.choices and value not in self.choices:
             raise InvalidInput(f"expected one of {', '.join(self.choices)}, got {value!r}",
                                source=source, field=self.name)
+        if self.bounds is not None and t in (int, float):
+            low, high = self.bounds
+            if not (low < value <= high):            # NaN fails too
+                raise InvalidInput(f"expected a value above {low:g} and at most {high:g}, "
+                                   f"got {value!r}", source=source, field=self.name)
         return float(value) if t is float else value
 
 

@@ -455,7 +455,7 @@ SETUP = Setup(
         Input("video", "Or the camera's video (2D joints by MediaPipe, the [pose] extra)."),
     ),
     options=(
-        Option("rate_hz", "Camera frame rate, Hz.", 30.0),
+        Option("rate_hz", "Camera frame rate, Hz.", 30.0, bounds=(0.0, 2000.0)),
         POSE_MODEL,
         Option("side", "R: camera on the walker's right; L: left; auto: found from where "
                "the footprints fall in the image.", default_of(run_walkway, "side"), str,
