@@ -83,6 +83,20 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def _os_error(exc: OSError) -> str:
+    """An operating-system error in words: what happened, on which file."""
+    import errno
+
+    what = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
+            errno.EACCES: "permission denied", errno.EROFS: "read-only file system",
+            errno.EPERM: "operation not permitted"}.get(exc.errno or 0,
+                                                        exc.strerror or str(exc))
+    where = exc.filename or ""
+    writing = exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EROFS)
+    return _one_line(f"{what} {'while writing' if writing else 'on'} {where}" if where
+                     else what)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``gaitscope`` console script.
 
@@ -98,6 +112,11 @@ def main(argv: list[str] | None = None) -> None:
         command.main(args=argv, prog_name="gaitscope", standalone_mode=True)
     except GaitscopeError as exc:
         sys.stderr.write(f"gaitscope: error: {_one_line(str(exc))}\n")
+        sys.exit(2)
+    except OSError as exc:   # the machine's, not gaitscope's: a full disk, a permission
+        if os.environ.get("GAITSCOPE_DEBUG"):
+            raise
+        sys.stderr.write(f"gaitscope: error: {_os_error(exc)}\n")
         sys.exit(2)
     except Exception as exc:  # last resort: never a traceback for a user
         if os.environ.get("GAITSCOPE_DEBUG"):

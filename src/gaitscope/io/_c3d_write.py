@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import errno
 import math
 import os
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +79,8 @@ def write_c3d(path: str | os.PathLike[str], trial: Trial) -> None:
             with open(tmp, "rb") as f:  # what we wrote must pass our own reader's checks
                 scan(read_head(f), os.fstat(f.fileno()).st_size)
         except InvalidInput as exc:
+            if shutil.disk_usage(tmp.parent).free < _FULL_BYTES:   # cut short: a full disk
+                raise OSError(errno.ENOSPC, "No space left on device", str(target)) from None
             raise InvalidInput(f"the written file fails its check ({exc})", source=target,
                                field=exc.field) from None
         except (RuntimeError, ValueError, TypeError, OSError) as exc:
@@ -84,6 +88,10 @@ def write_c3d(path: str | os.PathLike[str], trial: Trial) -> None:
         finally:
             if out != tmp and out.exists():
                 out.unlink()
+
+
+_FULL_BYTES = 1 << 20
+"""Less free space than this after a failed write: the disk filled (ezc3d does not say)."""
 
 
 def _set(c: Any, group: str, name: str, value: Any, kind: int) -> None:

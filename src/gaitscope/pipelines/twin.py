@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import inspect
 import os
+import shutil
+import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -76,7 +78,33 @@ def simulate(scene: str, out: str | os.PathLike[str], *, seed: int = 0,
                            f"{', '.join(others)}", source="simulate", field="activity")
     rendered = make_scene(scene, seed=seed, pattern=pattern,
                           **{**SCENE_OPTIONS.get(scene, {}), **options})
-    return rendered, write_scene(rendered, out, dense_truth=dense_truth)
+    return rendered, _written_aside(Path(out), lambda d: write_scene(rendered, d,
+                                                                      dense_truth=dense_truth))
+
+
+def _written_aside(out: Path, write: Callable[[Path], list[Path]]) -> list[Path]:
+    """``write(folder)`` into a folder beside ``out``, then each file moved into ``out``:
+    a failure (a full disk) leaves nothing of this scene in ``out``."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        try:
+            files = write(staging)
+        except OSError as exc:
+            raise InvalidInput(f"cannot write the scene ({exc.strerror or exc})",
+                               source=out) from None
+        out.mkdir(parents=True, exist_ok=True)
+        moved = []
+        for f in files:
+            target = out / f.relative_to(staging)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            if target.is_dir() and f.is_dir():
+                shutil.rmtree(target)
+            os.replace(f, target)
+            moved.append(target)
+        return moved
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def write_cohort(out: str | os.PathLike[str], n_subjects: int = 16, repeats: int = 8, *,
@@ -87,22 +115,24 @@ def write_cohort(out: str | os.PathLike[str], n_subjects: int = 16, repeats: int
     as ``static/S01_static_01.c3d`` (a lab records one per session: the Plug-in-Gait
     model measures the feet's offsets on it; in a folder of its own, so that a folder
     of walks stays one); returns the walks' files, then the statics'."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    files, statics = [], []
-    for item in cohort(n_subjects, patterns, repeats, seed=seed):
-        sid = subject_id(item.subject)
-        name = trial_name(sid, item.pattern, item.repeat)
-        io.write(out / f"{name}.c3d", item.trial)
-        files.append(out / f"{name}.c3d")
-        static = out / "static" / f"{trial_name(sid, 'static', 0)}.c3d"
-        if item.body is not None and static not in statics:
-            static.parent.mkdir(exist_ok=True)
-            io.write(static, static_trial(item.body, rate_hz=item.trial.motion.rate_hz))
-            statics.append(static)
-        if on_trial is not None:
-            on_trial()
-    return files + statics
+    def write(folder: Path) -> list[Path]:
+        files: list[Path] = []
+        statics: list[Path] = []
+        for item in cohort(n_subjects, patterns, repeats, seed=seed):
+            sid = subject_id(item.subject)
+            name = trial_name(sid, item.pattern, item.repeat)
+            io.write(folder / f"{name}.c3d", item.trial)
+            files.append(folder / f"{name}.c3d")
+            static = folder / "static" / f"{trial_name(sid, 'static', 0)}.c3d"
+            if item.body is not None and static not in statics:
+                static.parent.mkdir(exist_ok=True)
+                io.write(static, static_trial(item.body, rate_hz=item.trial.motion.rate_hz))
+                statics.append(static)
+            if on_trial is not None:
+                on_trial()
+        return files + statics
+
+    return _written_aside(Path(out), write)
 
 
 def write_photos(out: str | os.PathLike[str], *, seed: int = 0, **options: Any) -> list[Path]:
@@ -110,7 +140,8 @@ def write_photos(out: str | os.PathLike[str], *, seed: int = 0, **options: Any) 
     ``options``) written into ``out`` (:func:`~gaitscope.sim.photos.write_photo_lab`):
     ``calibration/`` for ``gaitscope calibrate`` (a 4 × 7 board of 60 mm squares), the
     true rig and each photo's truth beside it; returns the files."""
-    return write_photo_lab(photo_lab(seed=seed, **options), out)
+    lab = photo_lab(seed=seed, **options)
+    return _written_aside(Path(out), lambda d: write_photo_lab(lab, d))
 
 
 def cohort_walk(twin: Mapping[str, Any]) -> dict[str, Trial]:

@@ -16,6 +16,7 @@ the work starts (:func:`check_target`), so gaitscope never deletes a user's file
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import json
 import os
 import shutil
@@ -220,6 +221,23 @@ class ResultFolder:
         self._subfolders.append((sub, kind, dict(inputs or {}), dict(options or {})))
         return sub
 
+    def _final_of(self, path: Any) -> Path | None:
+        """Where a file being built will be published (``None``: not one of ours)."""
+        try:
+            return self.final / Path(path).relative_to(self.path)
+        except (TypeError, ValueError):
+            return None
+
+    def _reraise_as_final(self, exc: BaseException | None) -> None:
+        """An error about a file being built names the file it was to become; a full
+        disk is said so, naming it (the folder is already removed)."""
+        if isinstance(exc, InvalidInput) and (where := self._final_of(exc.source)):
+            raise InvalidInput(exc.message, source=where, field=exc.field) from None
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            where = self._final_of(exc.filename) or self.final
+            raise InvalidInput("no space left on device while writing it", source=where,
+                               field=None) from None
+
     def _write_manifest(self, folder: Path, final: Path, kind: str, inputs: dict,
                         options: dict) -> None:
         text = json.dumps(_manifest(kind, folder, final, inputs, options), indent=1)
@@ -230,6 +248,7 @@ class ResultFolder:
                  tb: TracebackType | None) -> None:
         if exc_type is not None:
             shutil.rmtree(self.path, ignore_errors=True)
+            self._reraise_as_final(exc)
             return
         try:
             for sub, kind, inputs, options in self._subfolders:
