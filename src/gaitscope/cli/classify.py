@@ -5,6 +5,9 @@ The main app adds it as ``gaitscope classify``; errors raised here are
 scikit-learn and PyTorch (the ``[ml]`` extra) load only when a command runs.  Inputs
 are a folder of C3D trials named ``S01_normal_01.c3d`` … (``gaitscope
 simulate --scene cohort``) or a feature cache ``.npz`` (:meth:`GaitDataset.save`).
+A model file (``.gsmodel``, :mod:`gaitscope.classify.persist`) holds data only;
+``--trust-pickle`` also opens a model of an earlier gaitscope (a pickle, which can run
+any code).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.console import Console
 from rich.markup import escape
 from rich.progress import Progress
 from rich.text import Text
@@ -23,7 +27,7 @@ from rich.text import Text
 from gaitscope.cli.app import console
 from gaitscope.errors import InvalidInput
 
-__all__ = ["classify_app"]
+__all__ = ["classify_app", "TRUST_PICKLE_HELP", "warn_trust_pickle"]
 
 classify_app = typer.Typer(
     name="classify",
@@ -46,6 +50,17 @@ _Batch = Annotated[int, typer.Option(help="BiLSTM mini-batch of cycles (seed: 16
 _Rate = Annotated[float, typer.Option(help="BiLSTM initial learning rate (seed: 0.001).")]
 _Device = Annotated[str, typer.Option(help="BiLSTM PyTorch device (cpu, cuda).")]
 _Data = Annotated[Path, typer.Argument(help="Folder of C3D trials, or a feature .npz.")]
+
+TRUST_PICKLE_HELP = ("[bold red]Dangerous:[/bold red] also open a model saved by an earlier "
+                     "gaitscope (a pickle). [bold red]A pickle can run any code; only for "
+                     "files you made yourself.[/bold red]")
+"""Help of ``--trust-pickle`` (``classify predict`` and ``report``)."""
+
+
+def warn_trust_pickle() -> None:
+    """Say on stderr, in red, what ``--trust-pickle`` allows."""
+    Console(stderr=True).print(Text("warning: --trust-pickle: a pickle can run any code; "
+                                    "only for files you made yourself", style="bold red"))
 
 
 def _dataset(path: Path, *, labelled: bool = True):
@@ -100,7 +115,8 @@ def _write_json(path: Path, obj) -> None:
 @classify_app.command()
 def train(
     data: _Data,
-    out: Annotated[Path, typer.Option(help="Model file to write.")] = Path("model.joblib"),
+    out: Annotated[Path, typer.Option(help="Model file to write (data only: it cannot run "
+                                           "code).")] = Path("model.gsmodel"),
     method: _Method = "svm",
     classes: _Classes = "six",
     hidden_size: _Hidden = 512,
@@ -189,12 +205,15 @@ def predict(
     model_file: Annotated[Path, typer.Argument(help="Model file from `classify train`.")],
     data: Annotated[Path, typer.Argument(help="C3D trial, folder of them, or feature .npz.")],
     out: Annotated[Path, typer.Option(help="JSON of predictions.")] = Path("predictions.json"),
+    trust_pickle: Annotated[bool, typer.Option(help=TRUST_PICKLE_HELP)] = False,
 ) -> None:
     """Predict the gait pattern of each trial."""
     from gaitscope.classify.methods import METHODS, method_input
     from gaitscope.classify.persist import load_model
 
-    model, meta = load_model(model_file)
+    if trust_pickle:
+        warn_trust_pickle()
+    model, meta = load_model(model_file, trust_pickle=trust_pickle)
     method = meta.get("method")
     if method not in METHODS:
         raise InvalidInput(f"the model file names no known method ({method!r})",

@@ -13,6 +13,7 @@ from rich.table import Table
 from rich.text import Text
 
 from gaitscope.cli.app import console, help_text, show_files
+from gaitscope.cli.classify import TRUST_PICKLE_HELP, warn_trust_pickle
 from gaitscope.errors import InvalidInput
 
 __all__ = ["info", "convert", "keypoints", "simulate", "demo", "report"]
@@ -231,8 +232,9 @@ def report(
              "folder holding several, or a batch's output).")],
     out: Annotated[Path, typer.Option(help="The HTML file to write.")] = Path("report.html"),
     model: Annotated[Path | None, typer.Option(
-        help="A model of 'gaitscope classify train': adds the gait class and its "
-             "scores.")] = None,
+        help="A model of 'gaitscope classify train' (.gsmodel): adds the gait class and "
+             "its scores.")] = None,
+    trust_pickle: Annotated[bool, typer.Option(help=TRUST_PICKLE_HELP)] = False,
     title: Annotated[str | None, typer.Option(help="Page title.")] = None,
     pdf: Annotated[Path | None, typer.Option(help="Also write the figures and tables "
                                                    "to this PDF.")] = None,
@@ -243,8 +245,11 @@ def report(
     if out.is_dir():
         raise InvalidInput("is a folder; give the report's file name", source=out,
                            field="out")
+    if trust_pickle and model is not None:
+        warn_trust_pickle()
     with console.status("building the report…"):
-        files = [write_report(result_dir, out, model=model, title=title)]
+        files = [write_report(result_dir, out, model=model, title=title,
+                              trust_pickle=trust_pickle)]
         if pdf is not None:
-            files.append(write_pdf(result_dir, pdf, model=model))
+            files.append(write_pdf(result_dir, pdf, model=model, trust_pickle=trust_pickle))
     show_files(files)

@@ -91,7 +91,8 @@ def _subject(data: ResultData) -> dict[str, str | None]:
 
 
 def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] | None = None,
-                  band: Any = None, shown_path: str | None = None) -> dict[str, Any]:
+                  band: Any = None, shown_path: str | None = None,
+                  trust_pickle: bool = False) -> dict[str, Any]:
     """Everything the template shows for one trial (figures as ``data:`` URIs).
 
     Parameters
@@ -106,13 +107,17 @@ def trial_context(data: ResultData, key: str, *, model: str | os.PathLike[str] |
         The normal band (as :func:`trial_figures`).
     shown_path
         How the page names the trial's folder (default: its path).
+    trust_pickle
+        Also open a model of an earlier gaitscope (a pickle, which can run any code:
+        only for files you made yourself).
 
     Returns
     -------
     dict
         The template's variables of one trial.
     """
-    classification = sec.classify_trial(data, model) if model is not None else None
+    classification = (sec.classify_trial(data, model, trust_pickle=trust_pickle)
+                      if model is not None else None)
     figs = trial_figures(data, band, classification)
     uris = {k: None if f is None else fg.to_data_uri(f) for k, f in figs.items()}
     points = sec.point_rows(data)
@@ -188,7 +193,7 @@ def _output(out: str | os.PathLike[str]) -> Path:
 
 
 def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None = None,
-                 title: str | None = None) -> str:
+                 title: str | None = None, trust_pickle: bool = False) -> str:
     """The report's HTML text.
 
     Parameters
@@ -202,6 +207,9 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
         A model file from ``gaitscope classify train``: classify each trial.
     title
         The page title (default "Gait report — <trial or session name>").
+    trust_pickle
+        Also open a ``model`` of an earlier gaitscope (a pickle, which can run any
+        code: only for files you made yourself).
 
     Raises
     ------
@@ -218,7 +226,8 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
     band = default_normative(NORMAL_SPEED_ND, n_points=101)
     session = Path(result_dir) if isinstance(result_dir, str | os.PathLike) else None
     trials = [trial_context(load_result(d), f"t{k + 1}", model=model, band=band,
-                            shown_path=_shown(d, session)) for k, d in enumerate(dirs)]
+                            shown_path=_shown(d, session), trust_pickle=trust_pickle)
+              for k, d in enumerate(dirs)]
     if title is None:
         if len(dirs) == 1:
             name = trials[0]["name"]
@@ -235,12 +244,13 @@ def build_report(result_dir: ResultDirs, *, model: str | os.PathLike[str] | None
 
 
 def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
-                 model: str | os.PathLike[str] | None = None, title: str | None = None) -> Path:
+                 model: str | os.PathLike[str] | None = None, title: str | None = None,
+                 trust_pickle: bool = False) -> Path:
     """Write the HTML report of ``result_dir`` to ``out``, atomically.
 
     Parameters
     ----------
-    result_dir, model, title
+    result_dir, model, title, trust_pickle
         As for :func:`build_report`.
     out
         The HTML file to write; its folder is created.  Nothing is left at ``out``
@@ -256,7 +266,7 @@ def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     InvalidInput
         As :func:`build_report`.
     """
-    html = build_report(result_dir, model=model, title=title)
+    html = build_report(result_dir, model=model, title=title, trust_pickle=trust_pickle)
     path = _output(out)
     try:
         with atomic_path(path) as tmp:
@@ -267,7 +277,8 @@ def write_report(result_dir: ResultDirs, out: str | os.PathLike[str], *,
 
 
 def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
-              model: str | os.PathLike[str] | None = None) -> Path:
+              model: str | os.PathLike[str] | None = None, trust_pickle: bool = False
+              ) -> Path:
     """Write the report's figures to a PDF (matplotlib ``PdfPages``), atomically.
 
     Per trial: a page with its spatiotemporal table, then one page per figure of
@@ -275,7 +286,7 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
 
     Parameters
     ----------
-    result_dir, model
+    result_dir, model, trust_pickle
         As for :func:`build_report`.
     out
         The PDF file to write; its folder is created.  Nothing is left at ``out`` when
@@ -299,7 +310,8 @@ def write_pdf(result_dir: ResultDirs, out: str | os.PathLike[str], *,
     with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
         for d in _dirs(result_dir):
             data = load_result(d)
-            c = sec.classify_trial(data, model) if model is not None else None
+            c = (sec.classify_trial(data, model, trust_pickle=trust_pickle)
+                 if model is not None else None)
             page = Figure(figsize=(8.27, 11.69))
             page.text(0.05, 0.96, f"{data.name} — {data.label}", fontsize=12)
             rows = [[r["label"], r["unit"], r["cells"]["L_mean"][1] or "–",

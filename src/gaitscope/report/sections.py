@@ -321,10 +321,13 @@ def _scores(model: Any, X: np.ndarray, classes: list[str]) -> tuple[list[float] 
     return None, ""
 
 
-def classify_trial(data: ResultData, model_file: str | os.PathLike[str]
-                   ) -> dict[str, Any]:
+def classify_trial(data: ResultData, model_file: str | os.PathLike[str], *,
+                   trust_pickle: bool = False) -> dict[str, Any]:
     """Classify the trial's gait pattern with a model file from ``gaitscope classify
     train`` (:func:`gaitscope.classify.persist.load_model`).
+
+    ``trust_pickle`` also opens a model of an earlier gaitscope (a pickle): it can run
+    any code, so only for files you made yourself.
 
     Returns
     -------
@@ -341,7 +344,7 @@ def classify_trial(data: ResultData, model_file: str | os.PathLike[str]
     from gaitscope.classify.methods import METHODS, method_input
     from gaitscope.classify.persist import load_model
 
-    model, meta = load_model(model_file)
+    model, meta = load_model(model_file, trust_pickle=trust_pickle)
     method = meta.get("method")
     out: dict[str, Any] = {"model_file": str(model_file), "method": method, "predicted": None,
                            "classes": [], "scores": None, "what": "", "note": None}
