@@ -22,7 +22,7 @@ def folder(tmp_path_factory):
 
 
 def test_train_predict_evaluate(folder, tmp_path):
-    model = tmp_path / "svm.joblib"
+    model = tmp_path / "svm.gsmodel"
     r = runner.invoke(classify_app, ["train", str(folder), "--out", str(model)])
     assert r.exit_code == 0, r.output
     assert model.is_file()
@@ -45,15 +45,15 @@ def test_train_predict_evaluate(folder, tmp_path):
 def test_errors_are_invalid_input(tmp_path):
     r = runner.invoke(classify_app, ["train", str(tmp_path / "nowhere")])
     assert isinstance(r.exception, InvalidInput) and "nowhere" in str(r.exception)
-    (tmp_path / "m.joblib").write_text("garbage")
-    r = runner.invoke(classify_app, ["predict", str(tmp_path / "m.joblib"), str(tmp_path)])
-    assert isinstance(r.exception, InvalidInput) and "m.joblib" in str(r.exception)
+    (tmp_path / "m.gsmodel").write_text("garbage")
+    r = runner.invoke(classify_app, ["predict", str(tmp_path / "m.gsmodel"), str(tmp_path)])
+    assert isinstance(r.exception, InvalidInput) and "m.gsmodel" in str(r.exception)
     r = runner.invoke(classify_app, ["evaluate", str(tmp_path), "--protocol", "kfold"])
     assert isinstance(r.exception, InvalidInput)
 
 
 def test_bilstm_train_and_predict(folder, tmp_path):
-    model = tmp_path / "net.joblib"
+    model = tmp_path / "net.gsmodel"
     r = runner.invoke(classify_app, ["train", str(folder), "--method", "bilstm-11",
                                      "--hidden-size", "4", "--epochs", "2", "--out", str(model)])
     assert r.exit_code == 0, r.output
@@ -69,11 +69,11 @@ def test_the_main_command_line_has_classify_and_one_line_errors(folder, tmp_path
     from tests.cli.test_app import run
 
     code, out, err = run(["classify", "train", str(folder), "--out",
-                          str(tmp_path / "m.joblib")], capsys)
+                          str(tmp_path / "m.gsmodel")], capsys)
     assert code in (0, None), err
-    assert (tmp_path / "m.joblib").is_file()
-    (tmp_path / "broken.joblib").write_bytes(b"not a model")
-    code, _, err = run(["classify", "predict", str(tmp_path / "broken.joblib"), str(folder),
+    assert (tmp_path / "m.gsmodel").is_file()
+    (tmp_path / "broken.gsmodel").write_bytes(b"not a model")
+    code, _, err = run(["classify", "predict", str(tmp_path / "broken.gsmodel"), str(folder),
                         "--out", str(tmp_path / "p.json")], capsys)
-    assert code == 2 and "broken.joblib" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and "broken.gsmodel" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "p.json").exists()

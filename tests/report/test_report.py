@@ -189,7 +189,7 @@ def test_rgbd_report_path_quality_and_classification(rgbd_dir, tmp_path):
         items.append((m, ZeniEvents().detect(Trial(m)).events_, pattern, f"S{k}", f"t{k}"))
     ds = build_dataset(items)
     model = make_method("svm").fit(method_input(ds, "svm"), ds.y)
-    model_file = save_model(model, tmp_path / "m.joblib", meta={"method": "svm"})
+    model_file = save_model(model, tmp_path / "m.gsmodel", meta={"method": "svm"})
     out = write_report(rgbd_dir, tmp_path / "r.html", model=model_file)
     page = _Page(out.read_text())
     assert {"path", "classification", "quality"} <= set(page.sections)

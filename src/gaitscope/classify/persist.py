@@ -54,9 +54,9 @@ MODEL_SUFFIX = ".gsmodel"
 """The usual suffix of a model file (any name is read)."""
 
 _MEMBER = re.compile(r"(header|sha256|a[0-9]+)\.npy\Z")
-_PICKLE_HINT = ("it looks like a model saved by an earlier gaitscope (a pickle, which can "
-                "run any code when opened, so it was not opened): train it again, or open "
-                "it with --trust-pickle only if you made it yourself")
+_PICKLE_HINT = ("it looks like an older model saved as a pickle, which can run any code, "
+                "so it was not opened: train it again, or use --trust-pickle only for a "
+                "file you made yourself")
 
 
 def _digest(header: bytes, arrays: dict[str, np.ndarray]) -> str:

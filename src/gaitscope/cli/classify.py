@@ -59,8 +59,9 @@ TRUST_PICKLE_HELP = ("[bold red]Dangerous:[/bold red] also open a model saved by
 
 def warn_trust_pickle() -> None:
     """Say on stderr, in red, what ``--trust-pickle`` allows."""
-    Console(stderr=True).print(Text("warning: --trust-pickle: a pickle can run any code; "
-                                    "only for files you made yourself", style="bold red"))
+    Console(stderr=True, soft_wrap=True).print(Text(
+        "warning: --trust-pickle: a pickle can run any code; only for files you made "
+        "yourself", style="bold red"))
 
 
 def _dataset(path: Path, *, labelled: bool = True):
@@ -205,7 +206,7 @@ def predict(
     model_file: Annotated[Path, typer.Argument(help="Model file from `classify train`.")],
     data: Annotated[Path, typer.Argument(help="C3D trial, folder of them, or feature .npz.")],
     out: Annotated[Path, typer.Option(help="JSON of predictions.")] = Path("predictions.json"),
-    trust_pickle: Annotated[bool, typer.Option(help=TRUST_PICKLE_HELP)] = False,
+    trust_pickle: Annotated[bool, typer.Option("--trust-pickle", help=TRUST_PICKLE_HELP)] = False,
 ) -> None:
     """Predict the gait pattern of each trial."""
     from gaitscope.classify.methods import METHODS, method_input

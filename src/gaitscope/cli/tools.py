@@ -234,7 +234,7 @@ def report(
     model: Annotated[Path | None, typer.Option(
         help="A model of 'gaitscope classify train' (.gsmodel): adds the gait class and "
              "its scores.")] = None,
-    trust_pickle: Annotated[bool, typer.Option(help=TRUST_PICKLE_HELP)] = False,
+    trust_pickle: Annotated[bool, typer.Option("--trust-pickle", help=TRUST_PICKLE_HELP)] = False,
     title: Annotated[str | None, typer.Option(help="Page title.")] = None,
     pdf: Annotated[Path | None, typer.Option(help="Also write the figures and tables "
                                                    "to this PDF.")] = None,
