@@ -29,6 +29,7 @@ from gaitscope.classify.features import gait_cycles, stack_cycles
 from gaitscope.data import Events, Motion, Trial
 from gaitscope.errors import InvalidInput
 from gaitscope.gait.events import ZeniEvents
+from gaitscope.io.limits import check_npz
 from gaitscope.kinematics.features import segment_angles
 from gaitscope.naming import parse_trial_name
 
@@ -103,6 +104,7 @@ class GaitDataset:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> GaitDataset:
         """Read a file written by :meth:`save`; :class:`InvalidInput` naming it if unusable."""
+        check_npz(path)
         try:
             with np.load(path, allow_pickle=False) as z:
                 return cls(z["angles"], z["seven"], z["steps"], z["y"], z["subjects"],

@@ -43,6 +43,7 @@ import numpy as np
 from gaitscope.classify._state import StateError, decode, encode
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_path
+from gaitscope.io.limits import check_npz
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "MODEL_SUFFIX", "save_model", "load_model"]
 
@@ -164,6 +165,7 @@ def load_model(path: str | os.PathLike[str], *, trust_pickle: bool = False
         old = magic[:1] == b"\x80" or magic[:1] == b"x"    # pickle, or zlib-compressed joblib
         raise InvalidInput(f"not a gaitscope model file{f' ({_PICKLE_HINT})' if old else ''}",
                            source=path, field="format")
+    check_npz(path)
     try:
         with zipfile.ZipFile(path) as z:
             names = z.namelist()

@@ -10,7 +10,9 @@ from typing import Any
 import numpy as np
 
 from gaitscope.errors import InvalidInput
+from gaitscope.io import limits
 from gaitscope.io.files import reading
+from gaitscope.io.limits import check_file_size
 
 FMT = "OpenPose JSON"
 _FRAME = re.compile(r"(\d+)(?:_keypoints)?\.json$", re.IGNORECASE)
@@ -75,6 +77,7 @@ def _keypoints(value: Any, field: str, n: int | None) -> np.ndarray:
 
 def read_frame(path: Path, n: int | None) -> Frame:
     """The people of one file: keypoints ``(people, points, 3)`` and their ids."""
+    check_file_size(path, limits.MAX_JSON_BYTES, "MAX_JSON_BYTES")
     with reading(path, FMT):
         doc = json.loads(path.read_bytes())
         if not isinstance(doc, dict):
@@ -84,6 +87,10 @@ def read_frame(path: Path, n: int | None) -> Frame:
         if not isinstance(people, list):
             raise InvalidInput("missing" if people is None else "expected a list",
                                field="people")
+        if len(people) > limits.MAX_PEOPLE_PER_FRAME:
+            raise InvalidInput(f"lists {len(people)} people, more than a camera frame shows "
+                               f"({limits.MAX_PEOPLE_PER_FRAME}; raise gaitscope.io.limits."
+                               "MAX_PEOPLE_PER_FRAME for more)", field="people")
         arrays, ids = [], []
         for i, person in enumerate(people):
             if not isinstance(person, dict):

@@ -23,6 +23,7 @@ import numpy as np
 
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_path, existing_file, reading
+from gaitscope.io.limits import check_image_bytes
 from gaitscope.io.video import image_files, read_frames
 
 __all__ = [
@@ -82,6 +83,7 @@ def read_depth_raw(path: str | os.PathLike[str]) -> np.ndarray:
         data = p.read_bytes()
         if not data.startswith(_PNG_SIGNATURE):
             raise InvalidInput("not a PNG file (bad signature)")
+        check_image_bytes(data, p)
         try:
             img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
         except cv2.error as exc:

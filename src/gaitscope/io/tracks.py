@@ -26,6 +26,7 @@ import numpy as np
 from gaitscope.data import Keypoints2D
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_path, existing_file, reading
+from gaitscope.io.limits import check_npz
 
 __all__ = ["read_tracks", "write_tracks"]
 
@@ -53,6 +54,7 @@ def read_tracks(path: str | os.PathLike[str]) -> Keypoints2D:
         Naming the file and the key: not an archive, a missing or malformed key.
     """
     path = existing_file(path)
+    check_npz(path)
     with reading(path, _FMT):
         with np.load(path, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}

@@ -20,6 +20,7 @@ import numpy as np
 
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_dir, atomic_path, existing_file
+from gaitscope.io.limits import check_image_bytes
 
 __all__ = ["VideoInfo", "video_info", "iter_frames", "read_frames", "read_image", "image_files",
            "write_video", "write_image_sequence", "IMAGE_SUFFIXES"]
@@ -85,7 +86,9 @@ def image_files(folder: str | os.PathLike[str], pattern: str = "*") -> list[Path
 def _read_image(path: Path, gray: bool) -> np.ndarray:
     flag = cv2.IMREAD_GRAYSCALE if gray else cv2.IMREAD_COLOR
     try:
-        img = cv2.imdecode(np.fromfile(path, dtype=np.uint8), flag)
+        data = np.fromfile(path, dtype=np.uint8)
+        check_image_bytes(data.tobytes(), path)
+        img = cv2.imdecode(data, flag)
     except (cv2.error, OSError, ValueError) as exc:
         raise InvalidInput(f"cannot read image ({str(exc).strip()[:200]})", source=path) from None
     if img is None:

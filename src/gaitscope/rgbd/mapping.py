@@ -28,6 +28,7 @@ import numpy as np
 from gaitscope.data import Camera
 from gaitscope.errors import InvalidInput
 from gaitscope.io.files import atomic_path
+from gaitscope.io.limits import check_npz
 from gaitscope.kinematics import fit_floor
 from gaitscope.rgbd._features import (
     OrbParams,
@@ -153,6 +154,7 @@ def load_map(path: str | os.PathLike[str]) -> KeyframeMap:
     p = Path(path)
     if not p.is_file():
         raise InvalidInput("map file not found", source=p)
+    check_npz(p)
     try:
         with np.load(p, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}
