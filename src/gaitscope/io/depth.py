@@ -281,7 +281,15 @@ def read_rgbd_frames(color_dir: str | os.PathLike[str], depth_dir: str | os.Path
     if len(files) != len(colors):
         raise InvalidInput(f"{len(files)} depth frames for {len(colors)} colour frames",
                            source=depth_dir, field="frames")
-    depths = np.stack([read_depth_png(f, scale=depth_scale).astype(np.float32) for f in files])
+    frames = []
+    for f in files:
+        d = read_depth_png(f, scale=depth_scale).astype(np.float32)
+        if d.shape != colors.shape[1:3]:
+            raise InvalidInput(f"is {d.shape[1]}×{d.shape[0]}, the colour frames "
+                               f"{colors.shape[2]}×{colors.shape[1]}: every depth frame must "
+                               "be registered to the colour camera", source=f, field="size")
+        frames.append(d)
+    depths = np.stack(frames) if frames else np.zeros((0, *colors.shape[1:3]), np.float32)
     if depths.shape[1:] != colors.shape[1:3]:
         raise InvalidInput(f"depth frames are {depths.shape[2]}×{depths.shape[1]}, colour "
                            f"{colors.shape[2]}×{colors.shape[1]}: register the depth to the "

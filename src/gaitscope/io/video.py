@@ -271,6 +271,13 @@ def read_frames(path_or_folder: str | os.PathLike[str], *, start: int = 0,
     frames = list(iter_frames(path_or_folder, start=start, stop=stop, step=step, gray=gray,
                               pattern=pattern))
     if frames:
+        odd = next((i for i, f in enumerate(frames) if f.shape != frames[0].shape), None)
+        if odd is not None:
+            h, w = frames[0].shape[:2]
+            oh, ow = frames[odd].shape[:2]
+            raise InvalidInput(f"frame {odd * step + (start or 0)} is {ow}×{oh}, the first "
+                               f"{w}×{h}: every frame must be the same size",
+                               source=path_or_folder, field="size")
         return np.stack(frames)
     w, h = video_info(path_or_folder, pattern=pattern).size
     return np.empty((0, h, w) if gray else (0, h, w, 3), dtype=np.uint8)
