@@ -18,7 +18,10 @@ set-up's own discovery (:meth:`gaitscope.pipelines.setup.Setup.find_trials`):
 - ``walkway`` — every folder holding ``pressure.asf``, ``camera.toml``,
   ``frame_corners.json`` and ``keypoints/`` (``--scene walkway``).
 
-Subject and condition come from the name (:func:`gaitscope.naming.subject_of`,
+Trial ids are the trials' paths below the folder, made safe and unique
+(:func:`gaitscope.naming.trial_ids`: ``P7/barefoot/walk 3.trc`` → ``P7__barefoot__walk-3``;
+a short hash of the path where two would be the same).  Subject and condition come from
+the name (:func:`gaitscope.naming.subject_of`,
 ``S01_normal_01``) of the file (``analyze``) or the trial folder, else from the
 folders below the input folder (``SUBJECT/CONDITION/...``).
 
@@ -32,21 +35,22 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from gaitscope.errors import InvalidInput
-from gaitscope.naming import subject_id, subject_of, trial_name
+from gaitscope.naming import subject_id, subject_of, trial_ids, trial_name
 from gaitscope.pipelines import BATCH_SETUPS, SETUPS
 from gaitscope.pipelines.twin import PATTERNS
+from gaitscope.results.layout import COHORT_CSV, COHORT_PARQUET, FAILURES_CSV
 
 __all__ = ["TrialJob", "discover_trials", "twin_jobs", "job_hash", "batch_options"]
 
 _SOURCE = "batch"
-_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+_OWN_FILES = (COHORT_CSV, COHORT_PARQUET, FAILURES_CSV)
+"""What a batch writes beside its trials' folders: no trial id takes these names."""
 
 
 @dataclass(frozen=True)
@@ -56,8 +60,8 @@ class TrialJob:
     Attributes
     ----------
     trial_id
-        Unique within the batch, safe as a folder name (the results go to
-        ``out/<trial_id>/``).
+        Unique within the batch (also ignoring case) and safe as a folder name
+        (:func:`gaitscope.naming.is_safe_id`; the results go to ``out/<trial_id>/``).
     pipeline
         The set-up to run (one of :data:`gaitscope.pipelines.BATCH_SETUPS`).
     subject, condition
@@ -108,14 +112,6 @@ def batch_options(pipeline: str, options: Mapping[str, Any]) -> dict[str, Any]:
             if setup.option(k).batch}
 
 
-def _trial_id(path: Path, root: Path) -> str:
-    rel = path.relative_to(root)
-    parts = [*rel.parts[:-1], Path(rel.parts[-1]).stem] if path.is_file() else list(rel.parts)
-    if not parts:
-        parts = [root.name or "trial"]
-    return "__".join(_UNSAFE.sub("-", p) for p in parts)
-
-
 def _plain(value: Any) -> str | list[str]:
     return [str(v) for v in value] if isinstance(value, list) else str(value)
 
@@ -145,17 +141,17 @@ def discover_trials(input_dir: str | os.PathLike[str], pipeline: str = "analyze"
     root = Path(input_dir)
     if not root.is_dir():
         raise InvalidInput("not a folder", source=root, field="input_dir")
-    jobs = []
-    for path, inputs in SETUPS[pipeline].find_trials(root, [Path(e) for e in exclude]):
-        subject, condition = subject_of(path, root)
-        jobs.append(TrialJob(_trial_id(path, root), pipeline, subject, condition,
-                             {k: _plain(v) for k, v in inputs.items()}, opts))
-    if not jobs:
+    found = SETUPS[pipeline].find_trials(root, [Path(e) for e in exclude])
+    if not found:
         raise InvalidInput(f"no {pipeline} trials found (see gaitscope batch {pipeline} "
                            "--help for the layout)", source=root, field="input_dir")
-    ids = [j.trial_id for j in jobs]
-    if len(set(ids)) != len(ids):                     # pragma: no cover - ids are paths
-        raise InvalidInput("two trials map to one id", source=root, field="trial_id")
+    rels = [path.relative_to(root) for path, _ in found]
+    ids = trial_ids([r if r.parts else Path(root.absolute().name or "trial") for r in rels],
+                    drop_suffix=all(path.is_file() for path, _ in found),
+                    reserved=_OWN_FILES)
+    jobs = [TrialJob(trial_id, pipeline, *subject_of(path, root),
+                     {k: _plain(v) for k, v in inputs.items()}, opts)
+            for trial_id, (path, inputs) in zip(ids, found, strict=True)]
     return sorted(jobs, key=lambda j: j.trial_id)
 
 
