@@ -9,9 +9,11 @@ run_job`), collects outcomes as they complete, and writes into the output folder
   when none failed).
 
 Folders a killed earlier run left (``.<trial_id>.tmp-*``, ``.old-*``) are removed before
-and after the batch (:func:`~gaitscope.batch.tasks.remove_stale`).  One output folder
-takes one batch at a time: two batches writing into it at once may remove each other's
-temporary folders.
+and after the batch (:func:`~gaitscope.batch.tasks.remove_stale`).  Several batches
+may share one output folder: each trial is claimed by the batch that computes it
+(:mod:`gaitscope.batch.claims`), and the others leave it to that batch (reported as
+busy, neither done nor failed; each batch's cohort table holds the trials it did or
+found up to date — a rerun once the others are done gives the whole table).
 
 One bad trial never stops the batch.  Bad input (a
 :class:`~gaitscope.errors.GaitscopeError`) fails its trial at once; any other error
@@ -32,6 +34,7 @@ from gaitscope.batch.jobs import TrialJob
 from gaitscope.batch.tasks import TrialOutcome, one_line, remove_stale, run_job
 from gaitscope.cluster import client as make_client
 from gaitscope.errors import InvalidInput
+from gaitscope.naming import is_safe_id
 from gaitscope.results.cohort import write_cohort_table, write_failures
 
 __all__ = ["BatchResult", "run_batch"]
@@ -71,6 +74,11 @@ class BatchResult:
         return self._with("skipped")
 
     @property
+    def busy(self) -> list[TrialOutcome]:
+        """Trials another batch was computing, left to it (who, in ``error``)."""
+        return self._with("busy")
+
+    @property
     def failed(self) -> list[TrialOutcome]:
         """Trials that failed (``source`` and one-line ``error``)."""
         return self._with("failed")
@@ -78,15 +86,15 @@ class BatchResult:
     @property
     def rows(self) -> list[dict]:
         """Cohort-table rows of the trials done or skipped."""
-        return [o.row for o in self.outcomes if o.status != "failed"]
+        return [o.row for o in self.outcomes if o.status in ("done", "skipped")]
 
 
-def _serial(jobs: Sequence[TrialJob], out: Path, retries: int, force: bool,
+def _serial(jobs: Sequence[TrialJob], out: Path, retries: int, force: bool, tag: str,
             report: Callable[[TrialOutcome], None]) -> None:
     for job in jobs:
         for attempt in range(retries + 1):
             try:
-                outcome = run_job(job, out, force=force)
+                outcome = run_job(job, out, force=force, batch=tag)
                 break
             except Exception as exc:  # noqa: BLE001 - one bad trial never stops the batch
                 outcome = TrialOutcome(job.trial_id, job.source, "failed",
@@ -97,11 +105,10 @@ def _serial(jobs: Sequence[TrialJob], out: Path, retries: int, force: bool,
 
 
 def _distributed(client: Any, jobs: Sequence[TrialJob], out: Path, retries: int, force: bool,
-                 report: Callable[[TrialOutcome], None]) -> None:
+                 tag: str, report: Callable[[TrialOutcome], None]) -> None:
     from distributed import as_completed
 
-    tag = os.urandom(4).hex()                     # fresh keys: a rerun is a new task
-    futures = {client.submit(run_job, job, str(out), force=force, retries=retries,
+    futures = {client.submit(run_job, job, str(out), force=force, batch=tag, retries=retries,
                              key=f"gaitscope-batch-{tag}-{job.trial_id}"): job for job in jobs}
     for fut in as_completed(list(futures)):
         job = futures[fut]
@@ -117,13 +124,15 @@ def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
               client: Any = None, scheduler: str | None = None, n_workers: int | None = None,
               retries: int = 1, serial: bool = False, force: bool = False,
               progress: ProgressCallback | None = None, table: bool = True) -> BatchResult:
-    """Run every job, skipping those whose outputs are up to date (module notes).
+    """Run every job, skipping those whose outputs are up to date and leaving those
+    another batch is computing to it (module notes).
 
     Parameters
     ----------
     jobs
         From :func:`~gaitscope.batch.jobs.discover_trials` or
-        :func:`~gaitscope.batch.jobs.twin_jobs`; ``trial_id`` unique.
+        :func:`~gaitscope.batch.jobs.twin_jobs`; ``trial_id`` safe
+        (:func:`gaitscope.naming.is_safe_id`) and unique, also ignoring case.
     out_dir
         Output folder (on a file system the workers share, for a real cluster).
     client
@@ -144,12 +153,25 @@ def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
     Returns
     -------
     BatchResult
+
+    Raises
+    ------
+    InvalidInput
+        A trial id that cannot name a folder, two the same (naming their sources), or
+        ``retries`` below 0.
     """
     ids = [j.trial_id for j in jobs]
-    if len(set(ids)) != len(ids):
-        dup = sorted({i for i in ids if ids.count(i) > 1})
-        raise InvalidInput(f"trial ids are not unique: {', '.join(dup[:5])}", source="batch",
-                           field="trial_id")
+    unsafe = [j.source for j in jobs if not is_safe_id(j.trial_id)]
+    if unsafe:
+        raise InvalidInput(f"trial ids cannot name folders (of {', '.join(unsafe[:5])})",
+                           source=unsafe[0], field="trial_id")
+    by_folded: dict[str, list[str]] = {}
+    for j in jobs:
+        by_folded.setdefault(j.trial_id.casefold(), []).append(j.source)
+    same = [s for sources in by_folded.values() if len(sources) > 1 for s in sources]
+    if same:
+        raise InvalidInput(f"trial ids are not unique (also ignoring case): "
+                           f"{', '.join(same[:6])}", source=same[0], field="trial_id")
     if retries < 0:
         raise InvalidInput(f"expected retries >= 0, got {retries}", source="batch",
                            field="retries")
@@ -164,13 +186,14 @@ def run_batch(jobs: Sequence[TrialJob], out_dir: str | os.PathLike[str], *,
         if progress is not None:
             progress(len(by_id), len(jobs), outcome)
 
+    tag = os.urandom(4).hex()                     # fresh Dask keys: a rerun is a new task
     if serial:
-        _serial(jobs, out, retries, force, report)
+        _serial(jobs, out, retries, force, tag, report)
     elif client is not None:
-        _distributed(client, jobs, out, retries, force, report)
+        _distributed(client, jobs, out, retries, force, tag, report)
     else:
         with make_client(scheduler, n_workers=n_workers) as c:
-            _distributed(c, jobs, out, retries, force, report)
+            _distributed(c, jobs, out, retries, force, tag, report)
     remove_stale(out, ids)                        # left by a worker lost mid-trial
     result = BatchResult([by_id[i] for i in ids])
     if table:

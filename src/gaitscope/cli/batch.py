@@ -4,7 +4,8 @@ One sub-command per set-up that gives a cohort row, with that set-up's options (
 declarations, defaults and help as its own command) and the batch's own.  A session file
 (``--session``) gives options too; an option on the command line wins over the file's.
 
-Exit codes: 0 when every trial was done or skipped; 1 when some trial failed (the batch
+Exit codes: 0 when every trial was done, skipped (up to date) or left to another batch
+computing it into the same ``--out``; 1 when some trial failed (the batch
 still finishes the others; failures are listed and in ``failures.csv``); 2 for
 gaitscope errors before the batch starts (no trials found, bad option, scheduler
 unreachable), as everywhere in the CLI.
@@ -142,13 +143,18 @@ def _run(setup: Setup, ctx: typer.Context, values: dict[str, Any]) -> None:
             bar.update(task, completed=done)
             if outcome.status == "failed":
                 bar.console.print(Text.assemble(("failed: ", "red"),
-                                                f"{outcome.trial_id}: {outcome.error}"))
+                                                f"{outcome.source}: {outcome.error}"))
+            elif outcome.status == "busy":
+                bar.console.print(Text.assemble(
+                    ("left to another batch: ", "yellow"),
+                    f"{outcome.source} is being computed by {outcome.error}"))
 
         result = run_batch(jobs, out, scheduler=scheduler, n_workers=workers,
                            retries=values["retries"], serial=serial, force=values["force"],
                            progress=progress)
+    busy = (f"{len(result.busy)} being computed by another batch, " if result.busy else "")
     console.print(f"{len(result.done)} done, {len(result.skipped)} skipped (up to date), "
-                  f"{len(result.failed)} failed in {result.elapsed_s:.1f} s")
+                  f"{busy}{len(result.failed)} failed in {result.elapsed_s:.1f} s")
     if result.failed:
         table = Table(title="failed trials", title_justify="left")
         table.add_column("file")
