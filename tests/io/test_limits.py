@@ -70,3 +70,25 @@ def test_a_frame_listing_a_thousand_people_is_refused(tmp_path, monkeypatch):
         io.read_openpose(folder, rate_hz=30.0)
     monkeypatch.setattr(limits, "MAX_PEOPLE_PER_FRAME", 2000)     # the limit is a setting
     assert io.read_openpose(folder, rate_hz=30.0, model="BODY_25").n_frames == 1
+
+
+def test_a_twin_cohort_of_ten_million_is_refused_before_any_job():
+    from gaitscope.batch.jobs import twin_jobs
+
+    with pytest.raises(InvalidInput, match=r"10000000 subjects .* \(at most 100000 trials"):
+        twin_jobs(10_000_000)
+    assert len(twin_jobs(3)) == 3
+
+
+def test_a_depth_frame_of_another_size_names_the_frame(tmp_path):
+    import cv2
+
+    for sub in ("rgb", "depth"):
+        (tmp_path / sub).mkdir()
+    for k in range(3):
+        cv2.imwrite(str(tmp_path / "rgb" / f"{k:04d}.png"), np.zeros((48, 64, 3), np.uint8))
+        shape = (48, 64) if k != 1 else (40, 50)
+        io.write_depth_png(tmp_path / "depth" / f"{k:04d}.png", np.ones(shape))
+    with pytest.raises(InvalidInput, match="is 50×40, the colour frames 64×48") as e:
+        io.read_rgbd_frames(tmp_path / "rgb", tmp_path / "depth")
+    assert e.value.source.endswith("0001.png")

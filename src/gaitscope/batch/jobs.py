@@ -155,6 +155,13 @@ def discover_trials(input_dir: str | os.PathLike[str], pipeline: str = "analyze"
     return sorted(jobs, key=lambda j: j.trial_id)
 
 
+MAX_TWIN_TRIALS = 100_000
+"""A twin cohort of more trials is refused before any job is made (a million jobs take
+gigabytes before the first runs; 100 000 is a hundred times seed 001's cohort)."""
+MAX_TWIN_REPEATS = 100
+"""Repeats per pattern (a worker draws every earlier repeat of its subject)."""
+
+
 def twin_jobs(n_subjects: int, *, seed: int = 0, patterns: Sequence[str] = ("normal",),
               repeats: int = 1, **options: Any) -> list[TrialJob]:
     """``analyze`` jobs whose trials the digital twin generates on the worker.
@@ -178,6 +185,12 @@ def twin_jobs(n_subjects: int, *, seed: int = 0, patterns: Sequence[str] = ("nor
     if n_subjects < 1 or repeats < 1 or unknown or not patterns:
         raise InvalidInput(f"need n_subjects >= 1, repeats >= 1 and patterns from {PATTERNS}",
                            source=_SOURCE, field="twin")
+    if n_subjects * len(patterns) * repeats > MAX_TWIN_TRIALS or repeats > MAX_TWIN_REPEATS:
+        raise InvalidInput(f"{n_subjects} subjects × {len(patterns)} patterns × {repeats} "
+                           f"repeats is more than a twin cohort needs (at most "
+                           f"{MAX_TWIN_TRIALS} trials, {MAX_TWIN_REPEATS} repeats; raise "
+                           "gaitscope.batch.jobs.MAX_TWIN_TRIALS for more)", source=_SOURCE,
+                           field="twin")
     opts = batch_options("analyze", options)
     width = max(2, len(str(n_subjects)))
     jobs = []

@@ -64,7 +64,7 @@ _SUFFIXES = {
 
 
 _MORE = {"read_mot_table": "mot", "write_mot_table": "mot", "read_openpose_people": "openpose",
-         "read_bouguet_errors": "bouguet", "read_depth_raw": "depth",
+         "read_bouguet_errors": "bouguet", "read_depth_raw": "depth", "read_rgbd_frames": "depth",
          "encode_depth_rgb8": "depth", "decode_depth_rgb8": "depth", "iter_frames": "video",
          "read_frames": "video", "write_video": "video", "write_image_sequence": "video"}
 _EXPORTED = {**{f.reader: f.module for f in FORMATS.values()},
