@@ -285,3 +285,20 @@ def test_square_brackets_in_names_are_shown(tmp_path, capsys, trial):
     assert code == 2 and "measure: marker_diameter" in err
     code, _, err = run(["analyze", str(src), "--marker-diameter-mm", "0"], capsys)
     assert code == 2 and "marker_diameter_mm" in err
+
+
+def test_another_trials_results_are_not_replaced_without_force(tmp_path, capsys):
+    """A re-run replaces its own result; a mistyped --out holding another trial's
+    analysis is refused unless --force."""
+    a, b = tmp_path / "a.c3d", tmp_path / "b.c3d"
+    io.write(a, walk(duration_s=2.0))
+    io.write(b, walk(duration_s=2.0, pattern="drop_foot"))
+    out = tmp_path / "res"
+    assert run(["analyze", str(a), "--out", str(out)], capsys)[0] in (0, None)
+    assert run(["analyze", str(a), "--cutoff-hz", "6", "--out", str(out)], capsys)[0] in (0, None)
+    code, _, err = run(["analyze", str(b), "--out", str(out)], capsys)
+    assert code == 2 and "holds the analysis results of" in err and str(a) in err
+    assert json.loads((out / "result.json").read_text())["inputs"]["trial"] == str(a)
+    code, _, err = run(["analyze", str(b), "--out", str(out), "--force"], capsys)
+    assert code in (0, None), err
+    assert json.loads((out / "result.json").read_text())["inputs"]["trial"] == str(b)

@@ -82,16 +82,27 @@ def signed(function: Callable[..., None], name: str, doc: str,
     return function
 
 
+def _force_parameter() -> inspect.Parameter:
+    return inspect.Parameter("force", inspect.Parameter.KEYWORD_ONLY, default=False,
+                             annotation=Annotated[bool, typer.Option(
+                                 "--force", help="Replace the results of another trial or "
+                                                 "kind in --out (a re-run of the same "
+                                                 "inputs replaces its own without it).")])
+
+
 def setup_command(setup: Setup) -> Callable[..., None]:
     """The command function of ``setup`` (module notes)."""
     parameters = [*(_input_parameter(i) for i in setup.inputs),
                   *(option_parameter(o) for o in setup.options), _out_parameter(setup)]
+    if setup.output.folder:
+        parameters.append(_force_parameter())
 
     def command(**values: Any) -> None:
         inputs = {i.name: values[i.name] for i in setup.inputs}
         options = {o.name: plain(values[o.name]) for o in setup.options}
         with console.status(setup.status):
-            outcome = execute(setup, inputs, options, values["out"])
+            outcome = execute(setup, inputs, options, values["out"],
+                              force=values.get("force", False))
         show_summary(outcome.summary)
         show_files(outcome.files)
 

@@ -361,8 +361,8 @@ class Outcome:
 
 
 def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] | None = None,
-            out: str | os.PathLike[str] | None = None, *, source: str | None = None
-            ) -> Outcome:
+            out: str | os.PathLike[str] | None = None, *, source: str | None = None,
+            force: bool = False) -> Outcome:
     """Run ``setup`` the way every front end does (module notes).
 
     Parameters
@@ -378,6 +378,9 @@ def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] 
     source
         What to name in errors about the options and inputs (default: the set-up's
         name; a session file names itself).
+    force
+        Replace a result of another kind or other inputs at ``out`` (by default only a
+        re-run's, :func:`check_replacing`).
 
     Raises
     ------
@@ -391,6 +394,9 @@ def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] 
     kind = setup.kind_for(opts)
     if kind is not None:
         target = check_target(target)
+        if not force:                     # the same trial's result is replaced: a re-run
+            check_replacing(target, kind, {i.name: paths.get(i.name) for i in setup.inputs
+                                           if i.required})
     else:
         check_output_file(target, setup.output.suffixes)
     result = setup.compute(setup.read(paths, opts), opts)
@@ -402,6 +408,40 @@ def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] 
         target.parent.mkdir(parents=True, exist_ok=True)
         files = list(setup.write(result, target, opts) or [target])
     return Outcome(setup, result, files, setup.summary(result, paths), target)
+
+
+def _same_path(recorded: Any, given: Any, folder: Path) -> bool:
+    if isinstance(given, list | tuple):
+        return isinstance(recorded, list) and len(recorded) == len(given) and all(
+            _same_path(r, g, folder) for r, g in zip(recorded, given, strict=True))
+    if given is None or recorded is None:
+        return given is None and recorded is None
+    r = Path(recorded)
+    r = r if r.is_absolute() else folder / r
+    return os.path.realpath(r) == os.path.realpath(given)
+
+
+def check_replacing(target: Path, kind: str, inputs: Mapping[str, Any]) -> None:
+    """Raise :class:`InvalidInput` when ``target`` holds a gaitscope result of another
+    kind or of other ``inputs`` (the set-up's required ones: another trial's analysis
+    would be lost by a mistyped ``--out``); the same kind of result of the same inputs is
+    replaced (a re-run, with other options or optional inputs)."""
+    from gaitscope.results import read_manifest
+
+    if not target.is_dir():
+        return
+    doc = read_manifest(target)
+    if doc is None:
+        return
+    recorded = doc.get("inputs") or {}
+    same = doc.get("kind") == kind and all(
+        _same_path(recorded.get(k), v, target) for k, v in inputs.items() if v is not None)
+    if not same:
+        made = join_paths([Path(str(v)) for v in recorded.values()
+                           if isinstance(v, str)]) or "other inputs"
+        raise InvalidInput(f"holds the {doc.get('kind', 'other')} results of {made}; give "
+                           "another folder, or --force to replace them", source=target,
+                           field="out")
 
 
 def check_output_file(path: str | os.PathLike[str], suffixes: Sequence[str] = ()) -> Path:
