@@ -295,7 +295,8 @@ def test_another_trials_results_are_not_replaced_without_force(tmp_path, capsys)
     io.write(b, walk(duration_s=2.0, pattern="drop_foot"))
     out = tmp_path / "res"
     assert run(["analyze", str(a), "--out", str(out)], capsys)[0] in (0, None)
-    assert run(["analyze", str(a), "--cutoff-hz", "6", "--out", str(out)], capsys)[0] in (0, None)
+    code, text, _ = run(["analyze", str(a), "--cutoff-hz", "6", "--out", str(out)], capsys)
+    assert code in (0, None) and "replaced the earlier result" in " ".join(text.split())
     code, _, err = run(["analyze", str(b), "--out", str(out)], capsys)
     assert code == 2 and "holds the analysis results of" in err and str(a) in err
     assert json.loads((out / "result.json").read_text())["inputs"]["trial"] == str(a)

@@ -397,6 +397,7 @@ def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] 
         if not force:                     # the same trial's result is replaced: a re-run
             check_replacing(target, kind, {i.name: paths.get(i.name) for i in setup.inputs
                                            if i.required})
+        earlier = _earlier(target)
     else:
         check_output_file(target, setup.output.suffixes)
     result = setup.compute(setup.read(paths, opts), opts)
@@ -407,7 +408,27 @@ def execute(setup: Setup, inputs: Mapping[str, Any], options: Mapping[str, Any] 
     else:
         target.parent.mkdir(parents=True, exist_ok=True)
         files = list(setup.write(result, target, opts) or [target])
-    return Outcome(setup, result, files, setup.summary(result, paths), target)
+    summary = setup.summary(result, paths)
+    if kind is not None and earlier:
+        summary.notes.append(f"replaced the earlier result in {target} ({earlier})")
+    return Outcome(setup, result, files, summary, target)
+
+
+def _earlier(target: Path) -> str:
+    """What a result folder about to be replaced held: ``"analysis of walk.c3d, written
+    2026-12-22T05:14:10Z"``; empty when there is none."""
+    from gaitscope.results import read_manifest
+
+    try:
+        doc = read_manifest(target) if target.is_dir() else None
+    except InvalidInput:
+        return ""
+    if not doc:
+        return ""
+    names = [Path(str(v)).name for v in (doc.get("inputs") or {}).values()
+             if isinstance(v, str)]
+    return (f"{doc.get('kind', 'result')} of {', '.join(names) or 'its inputs'}, written "
+            f"{doc.get('written', '?')}")
 
 
 def _same_path(recorded: Any, given: Any, folder: Path) -> bool:
