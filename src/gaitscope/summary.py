@@ -143,7 +143,15 @@ def _depth(d: np.ndarray) -> Rows:
     if valid.any():
         rows.append(("depth", f"{np.nanmin(d):.3f} – {np.nanmax(d):.3f} m "
                               f"(median {np.nanmedian(d):.3f} m)"))
+        if np.nanpercentile(d, 99) > _FARTHEST_M:
+            rows.append(("check", f"over 1 % of the pixels lie beyond {_FARTHEST_M:g} m, farther "
+                                  "than RGB-D cameras measure: is the depth scale right? "
+                                  "(--depth-scale; TUM files: 5000 units per metre)"))
     return rows
+
+
+_FARTHEST_M = 10.0
+"""Farther than RGB-D cameras measure (Kinect, RealSense, Azure Kinect: 0.3–10 m)."""
 
 
 def summarize(obj: Any) -> Rows:

@@ -265,3 +265,15 @@ def test_opencv_png_decoder_survives_garbage_in_a_subprocess(tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.startswith("done")
     assert int(res.stdout.split()[1]) > 100  # most damaged files are rejected
+
+
+def test_a_tum_frame_read_at_the_millimetre_scale_is_questioned():
+    """TUM stores 5000 units per metre: read as millimetres its far wall lies at 16.6 m,
+    beyond any RGB-D camera, and the summary asks for the scale; at 5000 it does not."""
+    from gaitscope.summary import summarize
+
+    path = _tum_files()[0]
+    rows = dict(summarize(read_depth_png(path)))
+    assert "depth scale" in rows.get("check", "")
+    rows = dict(summarize(read_depth_png(path, scale=5000.0)))
+    assert "check" not in rows and rows["depth"].startswith("0.730")
