@@ -186,19 +186,19 @@ def test_not_a_png_and_missing_file(tmp_path):
 
 
 def test_write_depth_png_values_and_scale(tmp_path):
-    d = np.array([[np.nan, 0.5, 1.2345], [65.535, 0.0, 3.0]])
+    d = np.array([[np.nan, 0.5, 1.2345], [65.534, 0.0, 3.0]])
     p = tmp_path / "d.png"
     write_depth_png(p, d)
-    np.testing.assert_array_equal(read_depth_raw(p), [[0, 500, 1234], [65535, 0, 3000]])
+    np.testing.assert_array_equal(read_depth_raw(p), [[0, 500, 1234], [65534, 0, 3000]])
     back = read_depth_png(p)
-    assert np.isnan(back[0, 0]) and np.isnan(back[1, 1])
+    assert np.isnan(back[0, 0]) and np.isnan(back[1, 1]) and back[1, 0] == 65.534
     assert back[0, 2] == pytest.approx(1.234, abs=1e-12)
     write_depth_png(p, np.full((2, 2), 2.0), scale=5000)
     np.testing.assert_array_equal(read_depth_raw(p), np.full((2, 2), 10000))
 
 
 @pytest.mark.parametrize(("depth", "match"), [
-    (np.array([[65.536]]), "outside"),
+    (np.array([[65.535]]), "outside"),            # 65535: "no measurement"
     (np.array([[-0.01]]), "outside"),
     (np.array([[np.inf]]), "infinite"),
     (np.zeros((2, 2, 2)), "shape"),
@@ -277,3 +277,14 @@ def test_a_tum_frame_read_at_the_millimetre_scale_is_questioned():
     assert "depth scale" in rows.get("check", "")
     rows = dict(summarize(read_depth_png(path, scale=5000.0)))
     assert "check" not in rows and rows["depth"].startswith("0.730")
+
+
+def test_kinect_invalid_code_65535_is_no_measurement(tmp_path):
+    """Kinect drivers write 65535 where there is no depth: not a wall at 65.5 m."""
+    import cv2
+
+    raw = np.array([[0, 1000, 65535], [2500, 65535, 65534]], np.uint16)
+    cv2.imwrite(str(tmp_path / "k.png"), raw)
+    d = read_depth_png(tmp_path / "k.png")
+    assert np.isnan(d[[0, 0, 1], [0, 2, 1]]).all()
+    np.testing.assert_allclose(d[[0, 1, 1], [1, 0, 2]], [1.0, 2.5, 65.534])

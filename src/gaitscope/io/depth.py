@@ -40,6 +40,10 @@ _FORMAT = "16-bit depth PNG"
 _CRC8_POLY = 0x07  # x^8 + x^2 + x + 1 (CRC-8/ATM), initial value 0, no reflection
 
 
+_LARGEST = 65534
+"""The largest raw depth written (65535 reads back as no measurement)."""
+
+
 def _check_scale(scale: float, where: str) -> float:
     try:
         out = float(scale)
@@ -110,12 +114,15 @@ def read_depth_png(path: str | os.PathLike[str], *, scale: float = 1000.0) -> np
     Returns
     -------
     numpy.ndarray
-        Shape ``(H, W)``, ``float64`` metres; NaN where the raw value is 0.
+        Shape ``(H, W)``, ``float64`` metres; NaN where the raw value is 0 or 65535 (the
+        two "no measurement" codes: most sensors write 0, Kinect drivers and some
+        exports 65535 — as a distance, 65.5 m at 1000 units per metre, which no RGB-D
+        camera measures).
     """
     s = _check_scale(scale, "read_depth_png")
     raw = read_depth_raw(path)
     depth = raw.astype(np.float64) / s
-    depth[raw == 0] = np.nan
+    depth[(raw == 0) | (raw == 65535)] = np.nan
     return depth
 
 
@@ -139,7 +146,7 @@ def write_depth_png(path: str | os.PathLike[str], depth_m: np.ndarray, *,
     ------
     InvalidInput
         ``depth_m`` is not 2-D, holds infinite or negative values, or values above
-        ``65535 / scale`` metres (nothing is clipped).
+        ``65534 / scale`` metres (nothing is clipped; 65535 reads as no measurement).
     """
     where = "write_depth_png"
     s = _check_scale(scale, where)
@@ -155,10 +162,10 @@ def write_depth_png(path: str | os.PathLike[str], depth_m: np.ndarray, *,
         raise InvalidInput("contains infinite values (use NaN for missing depth)",
                            source=where, field="depth_m")
     raw = np.rint(np.where(np.isnan(d), 0.0, d) * s)
-    bad = (raw < 0) | (raw > np.iinfo(np.uint16).max)
+    bad = (raw < 0) | (raw > _LARGEST)          # 65535 is "no measurement" when read
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise InvalidInput(f"{int(bad.sum())} values outside [0, {65535 / s:g}] m for scale "
+        raise InvalidInput(f"{int(bad.sum())} values outside [0, {_LARGEST / s:g}] m for scale "
                            f"{s:g} (first at row {r}, col {c}: {d[r, c]!r} m)",
                            source=where, field="depth_m")
     ok, buf = cv2.imencode(".png", raw.astype(np.uint16))
