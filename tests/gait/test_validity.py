@@ -197,3 +197,14 @@ def test_a_heel_misplaced_at_one_strike_costs_that_stride_its_length_only():
                                atol=1e-9)
     assert p.per_side["L"]["stride_length_m"][0] == pytest.approx(
         truth.per_side["L"]["stride_length_m"][0], rel=0.01)
+
+
+def test_a_speed_of_two_centimetres_a_step_is_withheld():
+    """Stepping at 109 steps/min at 0.04 m/s: the walker did not progress in the frame
+    it was measured in (a camera moving with the walker); the speed is withheld."""
+    out = check_parameters({**_NORMAL, "speed_m_s": 0.04, "cadence_steps_min": 109.0,
+                            **{f"stride_length_m_{s}_mean": np.nan for s in "LR"}})
+    assert "2 cm a step" in out["speed_m_s"]
+    assert "speed_m_s" not in check_parameters(
+        {**_NORMAL, "speed_m_s": 0.30, "cadence_steps_min": 80.0,
+         **{f"stride_length_m_{s}_mean": np.nan for s in "LR"}})   # 22 cm: a slow walker

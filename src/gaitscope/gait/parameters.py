@@ -243,9 +243,15 @@ def spatiotemporal(trial: Trial, *, events: Events | None = None,
                 and abs(measured - treadmill_speed_m_s) > 0.1 * treadmill_speed_m_s:
             notes.append(f"the standing foot moves at {measured:.2f} m/s, not the belt's "
                          f"{treadmill_speed_m_s:.2f} m/s given")
-        notes.append(f"treadmill: distances from the belt speed {belt:.2f} m/s "
-                     + ("(given)" if treadmill_speed_m_s else "(measured from the standing "
-                                                              "foot)"))
+        if np.isfinite(belt):
+            notes.append(f"treadmill: distances from the belt speed {belt:.2f} m/s "
+                         + ("(given)" if treadmill_speed_m_s else "(measured from the "
+                                                                  "standing foot)"))
+        else:
+            notes.append("walking in place (a treadmill, or a camera moving with the "
+                         "walker): no single support was seen whole to measure the belt's "
+                         "speed, so no distance or speed is given; give the belt speed "
+                         "(--treadmill-speed-m-s)")
     hs = {s: events.times(side=s, kind="heel_strike") for s in "LR"}
     values: dict[str, dict[str, np.ndarray]] = {}
     for s, o in (("L", "R"), ("R", "L")):

@@ -129,6 +129,10 @@ def _fmt(v: float) -> str:
     return f"{v:.3g}"
 
 
+MIN_STEP_M = 0.05
+"""The least distance a step of walking covers (speed × 60 / cadence), metres."""
+
+
 def check_parameters(values: dict[str, float], *, height_m: float | None = None,
                      treadmill: bool = False) -> dict[str, str]:
     """The reasons to withhold spatiotemporal parameters.
@@ -219,6 +223,15 @@ def check_parameters(values: dict[str, float], *, height_m: float | None = None,
             and abs(speed - stride_l / stride_t) > 0.10 * speed:
         withhold("speed_m_s", f"{_fmt(speed)} m/s does not match stride length / stride "
                               f"time ({_fmt(stride_l / stride_t)} m/s)")
+    # walking at this cadence, this speed is at least 5 cm a step (the shortest shuffling
+    # steps of Parkinson's disease are ~0.2 m): less is a walk that did not progress in
+    # the frame it was measured in (a treadmill, a camera moving with the walker)
+    if np.isfinite(speed) and np.isfinite(cadence) and cadence > 0 \
+            and speed * 60.0 / cadence < MIN_STEP_M:
+        withhold("speed_m_s", f"{_fmt(speed)} m/s at {_fmt(cadence)} steps/min is "
+                              f"{100 * speed * 60.0 / cadence:.0f} cm a step: the walk did not "
+                              "progress where it was measured (a treadmill, or a camera "
+                              "moving with the walker)")
     for key in list(out):
         if key.endswith("_mean"):
             sd = key[:-5] + "_sd"

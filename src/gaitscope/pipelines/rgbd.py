@@ -304,7 +304,8 @@ def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, An
 
 def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> RGBDResult:
     result = run_rgbd(data["colors"], data["depths"], data["keypoints"], data["camera"],
-                      keyframe_map=data["map"], mask=options["mask"])
+                      keyframe_map=data["map"], mask=options["mask"],
+                      repair_bones=options["repair_bones"])
     result.notes[:0] = data["keypoint_notes"]          # how the keypoints were read, first
     return result
 
@@ -365,6 +366,9 @@ SETUP = Setup(
         Option("mask", "Leave the walker out of the images the moving camera locates itself "
                "by.",
                default_of(RGBDCapture, "mask"), bool),
+        Option("repair_bones", "Move joints that break the recording's bone lengths along "
+               "their camera rays (a joint hidden behind the other leg reads the "
+               "occluder's depth).", default_of(run_rgbd, "repair_bones"), bool),
     ),
     output=Output(Path("rgbd"), "Folder for the results."),
     kind="rgbd",
