@@ -168,43 +168,55 @@ def _dlt_map(P: np.ndarray, terms: int) -> np.ndarray:
 # -- lens --------------------------------------------------------------------------------
 def _lens(ra: RigArrays, x: np.ndarray, y: np.ndarray):
     """Distorted ``(xd, yd)`` of normalised ``(x, y)`` ``(C, N)`` and the ``2 × 2``
-    derivative ``(d11, d12, d22)`` (symmetric: ``d21 = d12``)."""
-    x2, y2, xy = x * x, y * y, x * y
+    derivative ``(d11, d12, d22)`` (symmetric: ``d21 = d12``).
+
+    With ``ρ`` the radial factor, ``s = 2 (p₁ y + p₂ x)`` and ``r² = x² + y²``, the
+    tangential terms fold into ``xd = x (ρ + s) + p₂ r²``, ``yd = y (ρ + s) + p₁ r²``,
+    ``d11 = ρ + s + x² ρ' + 4 p₂ x``, ``d22 = ρ + s + y² ρ' + 4 p₁ y`` and
+    ``d12 = x y ρ' + 2 (p₁ x + p₂ y)`` (``ρ' = 2 dρ/dr²``): fewer passes over the planes.
+    """
+    x2, y2 = x * x, y * y
     r2 = x2 + y2
     if ra.has_k3:
         radial = ra.k3 * r2
         radial += ra.k2
         radial *= r2
-        dr = (3.0 * ra.k3) * r2                                       # d radial / d r²
-        dr += 2.0 * ra.k2
+        dr = (6.0 * ra.k3) * r2                                   # 2 d radial / d r²
+        dr += 4.0 * ra.k2
         dr *= r2
     else:
         radial = ra.k2 * r2
-        dr = (2.0 * ra.k2) * r2
+        dr = (4.0 * ra.k2) * r2
     radial += ra.k1
     radial *= r2
     radial += 1.0
-    dr += ra.k1
-    dr *= 2.0
-    xd, yd = x * radial, y * radial
-    d11 = x2 * dr
-    d11 += radial
-    d22 = y2 * dr
-    d22 += radial
-    d12 = xy * dr
+    dr += 2.0 * ra.k1
+    d12 = x * y
+    d12 *= dr
+    d11 = np.multiply(x2, dr, out=x2)
+    d22 = np.multiply(y2, dr, out=y2)
     if ra.has_tangential:
-        p1x, p1y, p2x, p2y = ra.p1 * x, ra.p1 * y, ra.p2 * x, ra.p2 * y
-        xd += 2.0 * ra.p1 * xy + ra.p2 * (r2 + 2.0 * x2)
-        yd += ra.p1 * (r2 + 2.0 * y2) + 2.0 * ra.p2 * xy
-        d11 += 2.0 * p1y + 6.0 * p2x
-        d12 += 2.0 * (p1x + p2y)
-        d22 += 6.0 * p1y + 2.0 * p2x
+        t = np.multiply(2.0 * ra.p1, y, out=dr)
+        t += (2.0 * ra.p2) * x
+        radial += t
+        d12 += (2.0 * ra.p1) * x
+        d12 += (2.0 * ra.p2) * y
+        d11 += (4.0 * ra.p2) * x
+        d22 += (4.0 * ra.p1) * y
+    d11 += radial
+    d22 += radial
+    xd, yd = x * radial, np.multiply(y, radial, out=radial)
+    if ra.has_tangential:
+        xd += ra.p2 * r2
+        r2 *= ra.p1
+        yd += r2
     return xd, yd, d11, d12, d22
 
 
-def _newton(ra: RigArrays, x, y, xd, yd):
-    """One Newton step on ``distort(x, y) = (xd, yd)``, in place: the step size and
-    the lens derivative ``(d11, d12, d22)`` where the step started."""
+def _newton(ra: RigArrays, x, y, xd, yd, step: bool = True):
+    """One Newton step on ``distort(x, y) = (xd, yd)``, in place: the step size (if
+    ``step``, else ``None``) and the lens derivative ``(d11, d12, d22)`` where the step
+    started."""
     fx, fy, d11, d12, d22 = _lens(ra, x, y)
     fx -= xd
     fy -= yd
@@ -213,14 +225,17 @@ def _newton(ra: RigArrays, x, y, xd, yd):
     dx = d22 * fx
     dx -= d12 * fy
     dx /= det
-    dy = d11 * fy
-    dy -= d12 * fx
-    dy /= det
+    fy *= d11
+    fx *= d12
+    fy -= fx
+    fy /= det
     x -= dx
-    y -= dy
+    y -= fy
+    if not step:
+        return None, (d11, d12, d22)
     np.abs(dx, out=dx)
-    np.abs(dy, out=dy)
-    dx += dy
+    np.abs(fy, out=fy)
+    dx += fy
     return dx, (d11, d12, d22)
 
 
@@ -245,7 +260,7 @@ def undistort(ra: RigArrays, u: np.ndarray, v: np.ndarray):
     q = xd * xd + yd * yd
     g = 1.0 + q * (-ra.k1 + q * (3.0 * ra.k1 * ra.k1 - ra.k2))
     x, y = xd * g, yd * g
-    _newton(ra, x, y, xd, yd)
+    _newton(ra, x, y, xd, yd, step=False)
     step, lens = _newton(ra, x, y, xd, yd)
     bad = step > _STEP_TOL
     if bad.any():                               # strong distortion: iterate where needed

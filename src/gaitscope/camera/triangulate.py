@@ -154,11 +154,8 @@ def _first_pass(out: _Pass, sl: slice, ra, uv, conf, confidence_weighting) -> No
         weights = seen.astype(float)
     hidden = ~seen
     if hidden.any():
-        x[hidden] = 0.0
-        y[hidden] = 0.0
-        if lens is not None:
-            for d in lens:
-                d[hidden] = 0.0
+        for a in (x, y) if lens is None else (x, y, *lens):
+            np.copyto(a, 0.0, where=hidden)
     metric = _k.pixel_metric(ra, lens)
     X, info = _k.solve(ra, x, y, weights, metric)
     e2 = _k.residuals(ra, X, x, y, metric)
