@@ -316,7 +316,7 @@ def _cramer(M: np.ndarray) -> np.ndarray:
     tr = a + d + f
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = -1.0 / det
-        inv[~(np.abs(det) > 1e-12 * tr * tr * tr)] = np.nan
+        np.copyto(inv, np.nan, where=~(np.abs(det) > 1e-12 * tr * tr * tr))
     X = np.empty((3, M.shape[1]))
     X[0] = (c00 * g + c01 * h + c02 * i) * inv
     X[1] = (c01 * g + c11 * h + c12 * i) * inv
@@ -359,7 +359,7 @@ def solve(ra: RigArrays, x, y, weights, metric):
     with np.errstate(divide="ignore", invalid="ignore"):
         z *= z
         v = weights / z
-    v[~np.isfinite(v)] = 0.0
+    np.copyto(v, 0.0, where=~np.isfinite(v))
     b11, b12, b22 = metric
     c31, c32, B11, B12, B22 = W[1], W[2], W[3], W[4], W[5]
     np.multiply(v, b11, out=B11)
@@ -426,7 +426,7 @@ def covariance(info: np.ndarray, X: np.ndarray, noise2: float) -> np.ndarray:
     det = a * c00 + b * c01 + c * c02
     with np.errstate(divide="ignore", invalid="ignore"):
         k = noise2 / det
-    k[~(det > 0) | np.isnan(X[0])] = np.nan
+    np.copyto(k, np.nan, where=~(det > 0) | np.isnan(X[0]))
     cov = np.empty((info.shape[1], 3, 3))
     for (i, j), cij in zip(_SYM, (c00, c01, c02, c11, c12, c22), strict=True):
         np.multiply(cij, k, out=cov[:, i, j])

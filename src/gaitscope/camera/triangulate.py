@@ -159,9 +159,7 @@ def _first_pass(out: _Pass, sl: slice, ra, uv, conf, confidence_weighting) -> No
     metric = _k.pixel_metric(ra, lens)
     X, info = _k.solve(ra, x, y, weights, metric)
     e2 = _k.residuals(ra, X, x, y, metric)
-    unused = weights <= 0
-    if unused.any():
-        e2[unused] = 0.0
+    np.copyto(e2, 0.0, where=weights <= 0)
     if out.x is not None:
         out.x[:, sl], out.y[:, sl] = x, y
         if lens is not None:
