@@ -61,45 +61,6 @@ _SIDE = {"L": "left", "R": "right"}
 
 
 @dataclass(frozen=True)
-class Stride:
-    """One heel strike of ``side`` to the next.
-
-    Attributes
-    ----------
-    side, start_s, end_s
-        The foot and its two heel strikes, seconds.
-    toe_off_s, other_off_s, other_strike_s
-        The foot's own toe off and the other foot's toe off and heel strike inside the
-        stride (NaN where not seen or not there).
-    reason
-        Why the stride is not accepted (``None``: accepted for timing and length).
-    phase_reason
-        Why its stance and double support are not (``None``: accepted).
-    """
-
-    side: str
-    start_s: float
-    end_s: float
-    toe_off_s: float = float("nan")
-    other_off_s: float = float("nan")
-    other_strike_s: float = float("nan")
-    reason: str | None = None
-    phase_reason: str | None = None
-
-    @property
-    def duration_s(self) -> float:
-        return self.end_s - self.start_s
-
-    @property
-    def valid(self) -> bool:
-        return self.reason is None
-
-    @property
-    def phases_valid(self) -> bool:
-        return self.reason is None and self.phase_reason is None
-
-
-@dataclass(frozen=True)
 class Step:
     """From a heel strike of the other foot to the next heel strike of ``side``.
 
@@ -126,6 +87,33 @@ class Step:
     @property
     def valid(self) -> bool:
         return self.reason is None
+
+
+@dataclass(frozen=True)
+class Stride(Step):
+    """One heel strike of ``side`` to the next (a :class:`Step`'s fields, and the other
+    foot's events inside).
+
+    Attributes
+    ----------
+    side, start_s, end_s
+        The foot and its two heel strikes, seconds.
+    toe_off_s, other_off_s, other_strike_s
+        The foot's own toe off and the other foot's toe off and heel strike inside the
+        stride (NaN where not seen or not there).
+    reason
+        Why the stride is not accepted (``None``: accepted for timing and length).
+    phase_reason
+        Why its stance and double support are not (``None``: accepted).
+    """
+
+    other_off_s: float = float("nan")
+    other_strike_s: float = float("nan")
+    phase_reason: str | None = None
+
+    @property
+    def phases_valid(self) -> bool:
+        return self.reason is None and self.phase_reason is None
 
 
 @dataclass(frozen=True)

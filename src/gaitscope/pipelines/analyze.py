@@ -534,10 +534,7 @@ def _read(inputs: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, An
 
 
 def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> Analysis:
-    mm = options["marker_diameter_mm"]
-    if mm is not None and not 0 < mm < 100:
-        raise InvalidInput(f"expected a marker diameter in millimetres (0–100), got {mm:g}",
-                           source=_SOURCE, field="marker_diameter_mm")
+    mm = options["marker_diameter_mm"]      # each option's bounds checked by its Option
     markers = options["markers"]     # a twin's batch job gives its trials, not files
     return analyze_trial(data["trial"], data["static"], flat_foot=options["flat_foot"],
                          marker_diameter_m=None if mm is None else mm / 1000.0,
@@ -546,14 +543,7 @@ def _compute(data: Mapping[str, Any], options: Mapping[str, Any]) -> Analysis:
                          fill_gaps_s=options["fill_gaps_s"],
                          markers=read_marker_set(markers) if markers is not None else None,
                          progression=options["progression"],
-                         treadmill_speed_m_s=_belt_speed(options["treadmill_speed_m_s"]))
-
-
-def _belt_speed(value: float | None) -> float | None:
-    if value is not None and not 0 < value <= 5:
-        raise InvalidInput(f"expected the treadmill's belt speed in m/s (0–5), got {value:g}",
-                           source=_SOURCE, field="treadmill_speed_m_s")
-    return value
+                         treadmill_speed_m_s=options["treadmill_speed_m_s"])
 
 
 def _write(result: Analysis, folder: ResultFolder, options: Mapping[str, Any]) -> None:
